@@ -1,0 +1,216 @@
+"""The default backend: a discrete (SAP) MultibodyPlant with compliant-hydroelastic tips.
+
+The fingers come from ``models/fingers/finger.sdf`` (welded at x = 0 and x = d), the object from
+``models/objects/<shape>.sdf`` on a PlanarJoint, gravity off (assumption v). The controller's
+damping term -k_v q̇ is integrated implicitly by the plant: every joint actuator is PD-controlled
+with kp = 0, kd = k_v and a zero desired velocity, so SAP applies -k_v q̇ at the end of each step
+(an explicit -k_v q̇ at a 1 ms step is unstable on these light links, DESIGN.md §3).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.geometry import HydroelasticContactRepresentation
+from pydrake.math import RigidTransform
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import (
+    AddMultibodyPlant,
+    ContactResults,
+    MultibodyPlantConfig,
+)
+from pydrake.multibody.tree import PdControllerGains, PlanarJoint
+from pydrake.systems.framework import LeafSystem
+from pydrake.systems.primitives import ConstantVectorSource
+
+from ..models import MODELS_DIR, PACKAGE, model_sources
+from ..profiles import profile_for
+from ..scenario import Scenario
+from . import CONTACT_SIZE, PlantHandles
+
+
+def _rot90(v: np.ndarray) -> np.ndarray:
+    return np.array([-v[1], v[0]])
+
+
+class StateSplitter(LeafSystem):
+    """Plant state → finger_state [q1, q2, v1, v2] (12) and object_state [x, y, θ, ẋ, ẏ, θ̇]."""
+
+    def __init__(self, plant, finger_instances, planar_joint):
+        super().__init__()
+        nq = plant.num_positions()
+        joints = [plant.GetJointByName(f"joint{j}", m) for m in finger_instances
+                  for j in (1, 2, 3)]
+        qi = np.array([j.position_start() for j in joints])
+        vi = np.array([j.velocity_start() for j in joints])
+        self._finger_idx = np.concatenate([qi, nq + vi]).astype(int)
+        p0, v0 = planar_joint.position_start(), planar_joint.velocity_start()
+        self._object_idx = np.array([p0, p0 + 1, p0 + 2, nq + v0, nq + v0 + 1, nq + v0 + 2])
+        self._x = self.DeclareVectorInputPort("plant_state", plant.num_multibody_states())
+        self.DeclareVectorOutputPort("finger_state", 12, self._calc_finger)
+        self.DeclareVectorOutputPort("object_state", 6, self._calc_object)
+
+    def _calc_finger(self, context, out):
+        out.SetFromVector(self._x.Eval(context)[self._finger_idx])
+
+    def _calc_object(self, context, out):
+        out.SetFromVector(self._x.Eval(context)[self._object_idx])
+
+
+class ContactReporter(LeafSystem):
+    """ContactResults → one contact sample per tip (layout: backends.CONTACT_FIELDS).
+
+    f_i, λ_i are the components of the hydroelastic force on the object along the inward normal
+    n_i and t_i = R(90°) n_i; c_i is the contact surface's centroid; n_i is the object's inward
+    normal at the boundary point nearest to the tip centre (from the exact profile, not the
+    faceted collision mesh); Δx_i = r - (signed distance from the tip centre to the profile).
+    A tip out of contact reports f = λ = 0, c = NaN and Δx < 0 (minus the gap).
+    """
+
+    def __init__(self, plant, tip_geometries, object_geometry, tip_bodies, object_body,
+                 profile, radius, tip_offset):
+        super().__init__()
+        self._tips = list(tip_geometries)
+        self._obj = object_geometry
+        self._tip_bodies = list(tip_bodies)
+        self._object_body = object_body
+        self._profile = profile
+        self._r = radius
+        self._p_LT = np.array([0.0, tip_offset, 0.0])
+        self._results = self.DeclareAbstractInputPort(
+            "contact_results", plant.get_contact_results_output_port().Allocate())
+        self._poses = self.DeclareAbstractInputPort(
+            "body_poses", plant.get_body_poses_output_port().Allocate())
+        self.DeclareVectorOutputPort("contacts", 2 * CONTACT_SIZE, self._calc)
+
+    def _calc(self, context, output):
+        results: ContactResults = self._results.Eval(context)
+        poses = self._poses.Eval(context)
+        X_WO = poses[int(self._object_body.index())]
+        R_WO = X_WO.rotation().matrix()[:2, :2]
+        X_OW = X_WO.inverse()
+        out = np.zeros(2 * CONTACT_SIZE)
+        normals = []
+        for i, body in enumerate(self._tip_bodies):
+            p_WT = poses[int(body.index())].multiply(self._p_LT)
+            q = self._profile.query(X_OW.multiply(p_WT)[:2])
+            # Sphere on a convex body: the normal runs through the tip centre and the nearest
+            # boundary point; inward = minus the profile's outward normal.
+            n = -(R_WO @ q.normal)
+            normals.append(n)
+            out[i * CONTACT_SIZE: (i + 1) * CONTACT_SIZE] = [0, 0, np.nan, np.nan, n[0], n[1],
+                                                             self._r - q.distance]
+        for k in range(results.num_hydroelastic_contacts()):
+            info = results.hydroelastic_contact_info(k)
+            surface = info.contact_surface()
+            ids = (surface.id_M(), surface.id_N())
+            if self._obj not in ids:
+                continue
+            other = ids[1] if ids[0] == self._obj else ids[0]
+            if other not in self._tips:
+                continue
+            i = self._tips.index(other)
+            F = info.F_Ac_W().translational()
+            F_obj = F if surface.id_M() == self._obj else -F  # F_Ac_W acts on M's body
+            n = normals[i]
+            c = surface.centroid()
+            base = i * CONTACT_SIZE
+            out[base: base + 4] = [F_obj[:2] @ n, F_obj[:2] @ _rot90(n), c[0], c[1]]
+        output.SetFromVector(out)
+
+
+def add_hydroelastic_backend(builder, scenario: Scenario) -> PlantHandles:
+    s = scenario
+    config = MultibodyPlantConfig(time_step=s.simulation.time_step,
+                                  discrete_contact_approximation="sap",
+                                  contact_model="hydroelastic")
+    plant, scene_graph = AddMultibodyPlant(config, builder)
+    plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
+    sources = model_sources(s)
+    fingers = []
+    for i, x in enumerate((0.0, s.fingers.spacing)):
+        (inst,) = _load(plant, sources["finger"], f"finger{i + 1}")
+        plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base", inst),
+                         RigidTransform([x, 0.0, 0.0]))
+        fingers.append(inst)
+    (obj_inst,) = _load(plant, sources["object"], "")
+    obj_body = plant.GetBodyByName("object", obj_inst)
+    planar = plant.AddJoint(PlanarJoint("object_planar", plant.world_frame(),
+                                        obj_body.body_frame(), damping=[0.0, 0.0, 0.0]))
+    for i, inst in enumerate(fingers):
+        for j in range(3):
+            # The SDFormat parser gives each revolute joint an actuator.
+            act = plant.GetJointActuatorByName(f"joint{j + 1}", inst)
+            act.set_controller_gains(PdControllerGains(p=0.0, d=s.controller.k_v))
+    plant.Finalize()
+    for i, inst in enumerate(fingers):
+        for j in range(3):  # actuation vector = [u1; u2]
+            act = plant.GetJointActuatorByName(f"joint{j + 1}", inst)
+            assert act.input_start() == 3 * i + j
+
+    splitter = builder.AddSystem(StateSplitter(plant, fingers, planar))
+    builder.Connect(plant.get_state_output_port(), splitter.get_input_port())
+    for inst in fingers:
+        size = plant.get_desired_state_input_port(inst).size()
+        zero = builder.AddSystem(ConstantVectorSource(np.zeros(size)))
+        builder.Connect(zero.get_output_port(), plant.get_desired_state_input_port(inst))
+
+    tip_bodies = [plant.GetBodyByName("link3", m) for m in fingers]
+    tip_geoms = [plant.GetCollisionGeometriesForBody(b)[0] for b in tip_bodies]
+    obj_geom = plant.GetCollisionGeometriesForBody(obj_body)[0]
+    profile = profile_for(s.object)
+    reporter = builder.AddSystem(ContactReporter(
+        plant, tip_geoms, obj_geom, tip_bodies, obj_body, profile, s.tips.radius,
+        s.fingers.lengths[2]))
+    builder.Connect(plant.get_contact_results_output_port(),
+                    reporter.GetInputPort("contact_results"))
+    builder.Connect(plant.get_body_poses_output_port(), reporter.GetInputPort("body_poses"))
+
+    def set_state(root_context, q, v, xo, vo):
+        ctx = plant.GetMyMutableContextFromRoot(root_context)
+        for k, inst in enumerate(fingers):
+            plant.SetPositions(ctx, inst, np.asarray(q[3 * k: 3 * k + 3]))
+            plant.SetVelocities(ctx, inst, np.asarray(v[3 * k: 3 * k + 3]))
+        planar.set_pose(ctx, xo[:2], xo[2])
+        planar.set_translational_velocity(ctx, vo[:2])
+        planar.set_angular_velocity(ctx, vo[2])
+
+    def static_normal_forces(root_context, q, xo):
+        set_state(root_context, q, np.zeros(6), xo, np.zeros(3))
+        sg_ctx = scene_graph.GetMyContextFromRoot(root_context)
+        query = scene_graph.get_query_output_port().Eval(sg_ctx)
+        forces = [0.0, 0.0]
+        for surface in query.ComputeContactSurfaces(HydroelasticContactRepresentation.kPolygon):
+            ids = (surface.id_M(), surface.id_N())
+            if obj_geom not in ids:
+                continue
+            other = ids[1] if ids[0] == obj_geom else ids[0]
+            if other not in tip_geoms:
+                continue
+            e = surface.poly_e_MN()
+            total = np.zeros(3)
+            for f in range(surface.num_faces()):
+                total += surface.area(f) * e.EvaluateCartesian(f, surface.centroid(f)) \
+                    * surface.face_normal(f)
+            forces[tip_geoms.index(other)] = float(np.linalg.norm(total[:2]))
+        return tuple(forces)
+
+    return PlantHandles(
+        torque_input=plant.get_actuation_input_port(),
+        implicit_damping=True,
+        finger_state=splitter.GetOutputPort("finger_state"),
+        object_state=splitter.GetOutputPort("object_state"),
+        contacts=reporter.get_output_port(),
+        static_normal_forces=static_normal_forces,
+        set_state=set_state,
+        extra={},
+        plant=plant,
+        scene_graph=scene_graph,
+    )
+
+
+def _load(plant, source: str, prefix: str):
+    parser = Parser(plant, prefix) if prefix else Parser(plant)
+    parser.package_map().Add(PACKAGE, str(MODELS_DIR))
+    if source.startswith("package://"):
+        return parser.AddModels(url=source)
+    return parser.AddModels(file_name=source)

@@ -1,0 +1,135 @@
+"""The ``drake-pinch`` command line: run, list (and, where built, reproduce, view)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT, EXIT_RUN_FAILED = 0, 1, 2, 3
+
+
+def _fail(message: str, code: int = EXIT_BAD_INPUT) -> int:
+    print(f"drake-pinch: error: {message}", file=sys.stderr)
+    return code
+
+
+def _apply_overrides(s, args):
+    from .scenario import validate
+
+    if args.gamma_deg is not None and args.transition:
+        raise ValueError("--gamma-deg and --transition exclude each other")
+    if args.gamma_deg is not None:
+        s.controller.gamma.kind = "constant"
+        s.controller.gamma.gamma_deg = args.gamma_deg
+    if args.transition:
+        g = s.controller.gamma
+        g.kind, g.from_deg, g.to_deg, g.t0, g.rate = "transition", 90.0, 0.0, 2.0, 10.0
+    if args.duration is not None:
+        s.simulation.duration = args.duration
+    if args.backend is not None:
+        s.simulation.backend = args.backend
+    if getattr(args, "time_step", None) is not None:
+        s.simulation.time_step = args.time_step
+    if args.no_progress:
+        s.simulation.progress = False
+    return validate(s)
+
+
+def cmd_list(args) -> int:
+    from .scenario import load_scenario, preset_names
+
+    for name in preset_names():
+        s = load_scenario(name)
+        print(f"{name:18s} {s.description}")
+    return EXIT_OK
+
+
+def cmd_run(args) -> int:
+    from .metrics import format_report
+    from .plots import quicklook
+    from .scenario import ScenarioError, load_scenario
+    from .sim import simulate
+
+    try:
+        s = _apply_overrides(load_scenario(args.scenario), args)
+    except (ScenarioError, ValueError) as e:
+        return _fail(str(e))
+    out = Path(args.out) if args.out else Path("runs") / f"{s.name}-{s.simulation.backend}"
+    print(f"drake-pinch: {s.name} ({s.object.shape}, {s.simulation.backend}), "
+          f"{s.simulation.duration:g} s simulated", file=sys.stderr)
+    try:
+        result = simulate(s)
+    except ScenarioError as e:
+        return _fail(str(e))
+    result.save(out)
+    png = quicklook(result, out / "quicklook.png")
+    print(format_report(result.summary))
+    print(f"wrote {out / 'result.npz'}, {out / 'summary.json'}, {png}")
+    if result.status != "ok":
+        return _fail(f"run stopped: {result.status_message} (data up to then kept in {out})",
+                     EXIT_RUN_FAILED)
+    return EXIT_OK
+
+
+def cmd_summary(args) -> int:
+    from .metrics import format_report
+    from .result import Result
+
+    try:
+        r = Result.load(args.dir)
+    except (OSError, KeyError, ValueError) as e:
+        return _fail(f"cannot read a result from '{args.dir}': {e}")
+    print(json.dumps(r.summary, indent=2) if args.json else format_report(r.summary))
+    return EXIT_OK
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="drake-pinch",
+        description="Stable pinching with rolling soft tips (Psomopoulou et al., Robotica 2018) "
+                    "on Drake.")
+    p.add_argument("--debug", action="store_true", help="show Python tracebacks on errors")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    r = sub.add_parser("run", help="simulate one scenario and report the equilibrium")
+    r.add_argument("scenario", help="a preset name (see 'drake-pinch list') or a YAML file")
+    r.add_argument("--gamma-deg", type=float, help="constant gamma_s in degrees")
+    r.add_argument("--transition", action="store_true",
+                   help="the paper's gamma_s transition: 90 deg, then (pi/2) e^(-10 (t-2)) "
+                        "from t = 2 s")
+    r.add_argument("--duration", type=float, help="simulated time in seconds")
+    r.add_argument("--backend", choices=("hydroelastic", "rolling"), help="plant backend")
+    r.add_argument("--time-step", type=float, help="discrete plant time step in seconds")
+    r.add_argument("--out", help="output folder (default runs/<scenario>-<backend>)")
+    r.add_argument("--no-progress", action="store_true", help="no progress bar")
+    r.set_defaults(func=cmd_run)
+
+    ls = sub.add_parser("list", help="list the preset scenarios")
+    ls.set_defaults(func=cmd_list)
+
+    sm = sub.add_parser("summary", help="print the report of a saved run")
+    sm.add_argument("dir", help="a folder written by 'drake-pinch run'")
+    sm.add_argument("--json", action="store_true", help="print summary.json")
+    sm.set_defaults(func=cmd_summary)
+    return p
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except KeyboardInterrupt:
+        return _fail("interrupted", EXIT_RUN_FAILED)
+    except Exception as e:  # last resort: one readable line, not a traceback
+        if args.debug:
+            raise
+        first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        return _fail(f"{type(e).__name__}: {first} (rerun with --debug for the traceback)",
+                     EXIT_INTERNAL)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

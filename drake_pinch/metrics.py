@@ -1,0 +1,226 @@
+"""Quantities of Sections 2-4 from a Result, and the equilibrium report of Section 4.
+
+Angle conventions (the paper's, Fig. 1): n_i is the inward object normal at contact i and
+R_ci = [n_i t_i]; φ0 is half the angle between the tangent lines, from eq. (3):
+φ0 = (∠n2 - ∠n1 - π)/2; the bisector frame {δ} has ∠δ = ∠n1 + φ0; α = ∠(c2 - c1) - ∠δ;
+φ_f1 = α + φ0, φ_f2 = α - φ0 (eq. 2); sin β_i = ((r - Δx_i)/r) sin(φ0 + (-1)^{i+1} α) (eq. 28).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .backends import CONTACT_SIZE
+from .initial import finger_models
+from .result import Result
+
+
+def wrap(a):
+    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
+
+
+def _cross(a, b):
+    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+
+@dataclass
+class Series:
+    """Per-sample quantities (arrays over time; index i = 0, 1 for the two tips)."""
+
+    t: np.ndarray
+    p_t: np.ndarray  # (N, 2, 2) tip centres
+    phi: np.ndarray  # (N, 2) φ_i
+    f: np.ndarray  # (N, 2) normal forces
+    lam: np.ndarray  # (N, 2) tangential forces
+    c: np.ndarray  # (N, 2, 2) contact points
+    n: np.ndarray  # (N, 2, 2) inward normals
+    dx: np.ndarray  # (N, 2) deformations
+    u: np.ndarray  # (N, 2) unit t1→t2
+    phi0: np.ndarray
+    alpha: np.ndarray
+    phi_f: np.ndarray  # (N, 2)
+    beta: np.ndarray  # (N, 2)
+    rel: np.ndarray  # φ2 - φ1
+    phi_ctrl: np.ndarray  # φ = φ2 - φ1 - γ_s (eq. 12)
+    residual27: np.ndarray  # (N, 2) φ2 - φ1 - γ_s - β_i
+    parallelism: np.ndarray  # signed angle from t1t2 to c1c2
+    f_c: np.ndarray  # (N, 2) resultant contact force magnitudes
+    force_angle: np.ndarray  # (N, 2) atan(λ_i / f_i)
+    d_f: np.ndarray  # (N, 2) Δf_i, eq. (16)
+    d_lam: np.ndarray  # (N, 2) Δλ_i, eq. (17)
+    d_N: np.ndarray  # (N, 2) ΔN_i, eq. (18)
+    S_N: np.ndarray  # eq. (19)
+    qdot: np.ndarray  # (N, 6)
+    v_obj: np.ndarray  # (N, 3)
+
+
+def series(result: Result) -> Series:
+    s = result.scenario
+    r = s.tips.radius
+    fd = s.controller.f_d
+    fingers = finger_models(s)
+    X = result.finger_state
+    N = len(result.t)
+    p_t = np.zeros((N, 2, 2))
+    phi = np.zeros((N, 2))
+    for k in range(N):
+        for i in range(2):
+            p_t[k, i], phi[k, i] = fingers[i].tip(X[k, 3 * i: 3 * i + 3])
+    C = result.contacts.reshape(N, 2, CONTACT_SIZE)
+    f, lam = C[:, :, 0], C[:, :, 1]
+    c, n, dx = C[:, :, 2:4], C[:, :, 4:6], C[:, :, 6]
+    t_dir = np.stack([-n[..., 1], n[..., 0]], axis=-1)
+    d = p_t[:, 1] - p_t[:, 0]
+    u = d / np.linalg.norm(d, axis=1, keepdims=True)
+    ang_n = np.arctan2(n[..., 1], n[..., 0])
+    phi0 = wrap(ang_n[:, 1] - ang_n[:, 0] - np.pi) / 2
+    cc = c[:, 1] - c[:, 0]
+    alpha = wrap(np.arctan2(cc[:, 1], cc[:, 0]) - (ang_n[:, 0] + phi0))
+    phi_f = np.stack([alpha + phi0, alpha - phi0], axis=1)
+    ratio = (r - dx) / r
+    beta = np.arcsin(np.clip(ratio * np.sin(np.stack([phi0 + alpha, phi0 - alpha], 1)), -1, 1))
+    rel = phi[:, 1] - phi[:, 0]
+    phi_ctrl = rel - result.gamma
+    residual27 = wrap(rel[:, None] - result.gamma[:, None] - beta)
+    parallelism = np.arctan2(_cross(u, cc), np.sum(u * cc, axis=1))
+    sign = np.array([1.0, -1.0])  # (-1)^{i+1}
+    un = np.sum(n * u[:, None, :], axis=-1)
+    ut = np.sum(t_dir * u[:, None, :], axis=-1)
+    d_f = f - sign * fd * un
+    d_lam = lam - sign * fd * ut
+    d_N = sign * fd * ((r - dx) * ut - r * np.sin(phi_ctrl)[:, None])
+    S_N = fd * _cross(cc, u)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        force_angle = np.arctan2(lam, f)
+    return Series(result.t, p_t, phi, f, lam, c, n, dx, u, phi0, alpha, phi_f, beta, rel,
+                  phi_ctrl, residual27, parallelism, np.hypot(f, lam), force_angle, d_f, d_lam,
+                  d_N, S_N, X[:, 6:12], result.object_state[:, 3:6])
+
+
+# Tolerances of the equilibrium report, by backend. Hydroelastic: the issue's acceptance
+# (parallel faces: 0.1° parallelism, 0.2° on eq. 27; other shapes: 0.3° on every angle
+# relation; 0.02 N; 1e-3 rad/s).
+# Rolling: the paper's model holds Section 4 exactly, so only integration error remains.
+TOLERANCES = {
+    "hydroelastic": {"parallel_deg": 0.1, "parallel_deg_other": 0.3, "force_N": 0.02,
+                     "angle_deg": 0.2, "angle_deg_other": 0.3, "speed": 1e-3, "dx2": None},
+    "rolling": {"parallel_deg": 1e-3, "parallel_deg_other": 1e-3, "force_N": 1e-4,
+                "angle_deg": 1e-3, "angle_deg_other": 1e-3, "speed": 1e-3, "dx2": 1e-9},
+}
+
+
+def equilibrium_report(result: Result, ser: Series | None = None) -> dict:
+    """Each relation of Section 4 at the last sample: residual, tolerance, ok."""
+    ser = ser or series(result)
+    s = result.scenario
+    tol = TOLERANCES[result.backend]
+    flat = s.object.shape == "parallel"
+    ang_tol = tol["angle_deg"] if flat else tol["angle_deg_other"]
+    par_tol = tol["parallel_deg"] if flat else tol["parallel_deg_other"]
+    k = -1
+    rep = {}
+
+    def add(name, residual, tolerance, unit):
+        residual = float(residual)
+        rep[name] = {"residual": residual, "tolerance": tolerance, "unit": unit,
+                     "ok": bool(np.isfinite(residual) and abs(residual) <= tolerance)}
+
+    add("t1t2 parallel to c1c2", np.degrees(ser.parallelism[k]), par_tol, "deg")
+    for i in range(2):
+        add(f"f_c{i + 1} = f_d", ser.f_c[k, i] - s.controller.f_d, tol["force_N"], "N")
+    for i in range(2):
+        add(f"phi2 - phi1 = gamma_s + beta_{i + 1} (27)", np.degrees(ser.residual27[k, i]),
+            ang_tol, "deg")
+    for i in range(2):
+        add(f"atan(lambda_{i + 1}/f_{i + 1}) = phi_f{i + 1} (23)",
+            np.degrees(wrap(ser.force_angle[k, i] - ser.phi_f[k, i])), ang_tol, "deg")
+    if tol["dx2"] is not None:
+        for i in range(2):
+            add(f"dx_{i + 1}^2 = f_d cos(phi_f{i + 1}) / k (24)",
+                ser.dx[k, i] ** 2 - s.controller.f_d * np.cos(ser.phi_f[k, i]) / s.tips.stiffness,
+                tol["dx2"], "m^2")
+    add("joints at rest: max |qdot|", np.max(np.abs(ser.qdot[k])), tol["speed"], "rad/s")
+    return rep
+
+
+def settling_time(ser: Series, result: Result) -> float | None:
+    """First time after which every relation of the report stays within its tolerance."""
+    s = result.scenario
+    tol = TOLERANCES[result.backend]
+    flat = s.object.shape == "parallel"
+    ang = tol["angle_deg"] if flat else tol["angle_deg_other"]
+    par = tol["parallel_deg"] if flat else tol["parallel_deg_other"]
+    ok = (
+        (np.abs(np.degrees(ser.parallelism)) <= par)
+        & np.all(np.abs(ser.f_c - s.controller.f_d) <= tol["force_N"], axis=1)
+        & np.all(np.abs(np.degrees(ser.residual27)) <= ang, axis=1)
+        & (np.max(np.abs(ser.qdot), axis=1) <= tol["speed"])
+    )
+    if not ok[-1]:
+        return None
+    bad = np.nonzero(~ok)[0]
+    return float(ser.t[bad[-1] + 1]) if len(bad) else float(ser.t[0])
+
+
+def summarize(result: Result) -> dict:
+    """The summary.json contents (keys documented in the README)."""
+    s = result.scenario
+    ser = series(result)
+    sim_t = float(result.t[-1]) if len(result.t) else 0.0
+    # Contact results of a discrete plant are sampled: the first sample holds none.
+    live = np.all(ser.f > 0, axis=1)
+    fa = np.abs(np.degrees(ser.force_angle[live])) if live.any() else np.array([np.nan])
+    after10 = live & (ser.t >= ser.t[0] + 0.01)
+    fa10 = np.abs(np.degrees(ser.force_angle[after10])) if after10.any() else np.array([np.nan])
+    k = -1
+    report = equilibrium_report(result, ser)
+    return {
+        "scenario": s.name,
+        "backend": result.backend,
+        "status": result.status,
+        "status_time": result.status_time,
+        "status_message": result.status_message,
+        "duration": sim_t,
+        "wall_time_s": result.wall_time_s,
+        "real_time_factor": sim_t / result.wall_time_s if result.wall_time_s > 0 else None,
+        "initial_force": result.initial_forces,
+        "max_force_angle_deg": float(np.nanmax(fa)),
+        "max_force_angle_after_10ms_deg": float(np.nanmax(fa10)),
+        "settling_time": settling_time(ser, result),
+        "equilibrium": report,
+        "equilibrium_ok": all(v["ok"] for v in report.values()),
+        "final": {
+            "contact_force": ser.f_c[k].tolist(),
+            "normal_force": ser.f[k].tolist(),
+            "tangential_force": ser.lam[k].tolist(),
+            "deformation": ser.dx[k].tolist(),
+            "alpha_deg": float(np.degrees(ser.alpha[k])),
+            "phi0_deg": float(np.degrees(ser.phi0[k])),
+            "relative_orientation_deg": float(np.degrees(ser.rel[k])),
+            "gamma_s_deg": float(np.degrees(result.gamma[k])),
+            "beta_deg": np.degrees(ser.beta[k]).tolist(),
+            "parallelism_deg": float(np.degrees(ser.parallelism[k])),
+            "force_angle_deg": np.degrees(ser.force_angle[k]).tolist(),
+            "max_joint_speed": float(np.max(np.abs(ser.qdot[k]))),
+            "max_object_speed": float(np.max(np.abs(ser.v_obj[k]))),
+        },
+    }
+
+
+def format_report(summary: dict) -> str:
+    lines = [f"Equilibrium at t = {summary['duration']:.3f} s ({summary['backend']}), "
+             f"status {summary['status']}:"]
+    for name, v in summary["equilibrium"].items():
+        lines.append(f"  {'ok  ' if v['ok'] else 'FAIL'} {name:44s} residual "
+                     f"{v['residual']:+.3e} {v['unit']:5s} (tolerance {v['tolerance']:.0e})")
+    f = summary["final"]
+    lines.append(f"  f_c = {f['contact_force'][0]:.4f}, {f['contact_force'][1]:.4f} N; "
+                 f"dx = {f['deformation'][0] * 1e3:.3f}, {f['deformation'][1] * 1e3:.3f} mm; "
+                 f"alpha = {f['alpha_deg']:.3f} deg; phi0 = {f['phi0_deg']:.3f} deg; "
+                 f"phi2-phi1 = {f['relative_orientation_deg']:.3f} deg")
+    lines.append(f"  max force angle {summary['max_force_angle_deg']:.2f} deg "
+                 f"({summary['max_force_angle_after_10ms_deg']:.2f} deg after 10 ms); "
+                 f"settling time {summary['settling_time']}")
+    return "\n".join(lines)

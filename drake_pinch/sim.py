@@ -1,0 +1,210 @@
+"""Builds the pinch diagram and runs it: ``build_diagram(scenario)`` and ``simulate(scenario)``."""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder, EventStatus
+from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
+
+from .backends import CONTACT_SIZE, PlantHandles
+from .controller import PinchController
+from .gamma import gamma_trajectory
+from .initial import InitialState, finger_models, solve_initial_state
+from .result import Result
+from .scenario import Scenario
+
+GAP_GRACE_S = 0.02  # a tip may leave its face this long before the grasp counts as lost
+
+
+@dataclass
+class PinchDiagram:
+    diagram: object
+    handles: PlantHandles
+    controller: PinchController
+    gamma_source: object
+    loggers: dict = field(default_factory=dict)
+    meshcat: object = None
+
+
+def add_backend(builder: DiagramBuilder, scenario: Scenario) -> PlantHandles:
+    if scenario.simulation.backend == "rolling":
+        from .backends.rolling import add_rolling_backend
+
+        return add_rolling_backend(builder, scenario)
+    from .backends.hydroelastic import add_hydroelastic_backend
+
+    return add_hydroelastic_backend(builder, scenario)
+
+
+def build_diagram(scenario: Scenario, meshcat=None, gamma_source=None, fd_source=None,
+                  log: bool = True) -> PinchDiagram:
+    """The fingers, the object, the controller, the γ_s source and loggers.
+
+    Args:
+        scenario: a validated Scenario.
+        meshcat: a pydrake Meshcat to visualise in (optional).
+        gamma_source: an output port giving γ_s (rad); default a TrajectorySource of the
+            scenario's schedule.
+        fd_source: an output port giving f_d (N); default the scenario's constant f_d.
+        log: add VectorLogSink loggers.
+    """
+    s = scenario
+    builder = DiagramBuilder()
+    handles = add_backend(builder, s)
+    controller = builder.AddSystem(PinchController(
+        finger_models(s), s.tips.radius, s.controller.f_d, s.controller.k_v))
+    controller.set_name("pinch_controller")
+    builder.Connect(handles.finger_state, controller.GetInputPort("finger_state"))
+    torque = controller.GetOutputPort("torque")
+    applied = controller.GetOutputPort("torque_without_damping") if handles.implicit_damping \
+        else torque
+    builder.Connect(applied, handles.torque_input)
+    source = None
+    if gamma_source is None:
+        source = builder.AddSystem(
+            TrajectorySource(gamma_trajectory(s.controller.gamma, s.simulation.duration)))
+        source.set_name("gamma_s")
+        gamma_source = source.get_output_port()
+    builder.Connect(gamma_source, controller.GetInputPort("gamma_s"))
+    if "gamma_s_input" in handles.extra:
+        builder.Connect(gamma_source, handles.extra["gamma_s_input"])
+    if fd_source is not None:
+        builder.Connect(fd_source, controller.GetInputPort("f_d"))
+        if "f_d_input" in handles.extra:
+            builder.Connect(fd_source, handles.extra["f_d_input"])
+    loggers = {}
+    if log:
+        period = s.simulation.log_period
+        if s.simulation.backend == "hydroelastic":
+            period = max(period, s.simulation.time_step)
+        for name, port in (("finger_state", handles.finger_state),
+                           ("object_state", handles.object_state),
+                           ("torque", torque), ("gamma", gamma_source),
+                           ("contacts", handles.contacts),
+                           *[(k, v) for k, v in handles.extra.items()
+                             if k == "energy"]):
+            loggers[name] = LogVectorOutput(port, builder, period)
+    if meshcat is not None:
+        from .visualize import add_visualization
+
+        add_visualization(builder, handles, s, meshcat)
+    diagram = builder.Build()
+    diagram.set_name(f"drake_pinch[{s.name}, {s.simulation.backend}]")
+    return PinchDiagram(diagram, handles, controller, source, loggers, meshcat)
+
+
+def initial_state(pd: PinchDiagram, context, s: Scenario) -> InitialState:
+    """Solves the initial pose on this diagram's own contact model and sets it in `context`."""
+    if s.simulation.backend == "rolling":
+        guess = np.sqrt(s.initial.force / s.tips.stiffness)
+    else:
+        guess = np.sqrt(s.initial.force / (np.pi * s.tips.hydroelastic_modulus))
+    init = solve_initial_state(
+        s, lambda q, xo: pd.handles.static_normal_forces(context, q, xo), guess)
+    pd.handles.set_state(context, init.q, np.zeros(6), init.object_pose, np.zeros(3))
+    return init
+
+
+class _Monitor:
+    """Stops a run on NaN or on a lost contact, and reports progress."""
+
+    def __init__(self, pd: PinchDiagram, s: Scenario, progress: bool):
+        self.pd, self.s, self.progress = pd, s, progress
+        self.status, self.status_time, self.message = "ok", None, ""
+        self.gap_since = None
+        self.t_wall0 = time.perf_counter()
+        self.last_print = -1.0
+
+    def __call__(self, root_context):
+        t = root_context.get_time()
+        h = self.pd.handles
+        x = h.finger_state.Eval(h.finger_state.get_system().GetMyContextFromRoot(root_context))
+        xo = h.object_state.Eval(h.object_state.get_system().GetMyContextFromRoot(root_context))
+        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(xo))):
+            self.status, self.status_time = "diverged", t
+            self.message = f"the state became NaN/inf at t = {t:.4f} s"
+            return EventStatus.ReachedTermination(None, self.message)
+        c = h.contacts.Eval(h.contacts.get_system().GetMyContextFromRoot(root_context))
+        gaps = [c[i * CONTACT_SIZE + 6] < 0 for i in range(2)]
+        if any(gaps):
+            self.gap_since = t if self.gap_since is None else self.gap_since
+            if t - self.gap_since >= GAP_GRACE_S:
+                which = " and ".join(f"tip {i + 1}" for i in range(2) if gaps[i])
+                self.status, self.status_time = "grasp_lost", self.gap_since
+                self.message = (f"{which} lost contact with the object at "
+                                f"t = {self.gap_since:.4f} s")
+                return EventStatus.ReachedTermination(None, self.message)
+        else:
+            self.gap_since = None
+        if self.progress:
+            wall = time.perf_counter() - self.t_wall0
+            if wall - self.last_print >= 0.5:
+                self.last_print = wall
+                self._print(t, wall)
+        return EventStatus.Succeeded()
+
+    def _print(self, t, wall, end=""):
+        T = self.s.simulation.duration
+        n = int(30 * min(t / T, 1.0))
+        rtf = t / wall if wall > 0 else 0.0
+        sys.stderr.write(f"\r  [{'#' * n}{'.' * (30 - n)}] {t:6.2f}/{T:.2f} s simulated, "
+                         f"{wall:6.1f} s wall, {rtf:5.2f}x real time{end}")
+        sys.stderr.flush()
+
+
+def simulate(scenario: Scenario, meshcat=None, progress: bool | None = None,
+             realtime_rate: float = 0.0) -> Result:
+    """Runs the scenario and returns its Result (with summary and equilibrium report).
+
+    A run that loses a contact or diverges stops early with that status; everything logged up
+    to then is kept. Bad scenarios raise ScenarioError before anything runs.
+    """
+    from .metrics import summarize
+
+    s = scenario
+    progress = s.simulation.progress if progress is None else progress
+    pd = build_diagram(s, meshcat=meshcat)
+    simulator = Simulator(pd.diagram)
+    context = simulator.get_mutable_context()
+    init = initial_state(pd, context, s)
+    if s.simulation.backend == "rolling":
+        from .backends.rolling import configure_simulator
+
+        configure_simulator(simulator, s)
+    simulator.set_target_realtime_rate(realtime_rate)
+    monitor = _Monitor(pd, s, progress)
+    simulator.set_monitor(monitor)
+    if meshcat is not None and hasattr(pd, "visualizer"):
+        pass
+    simulator.Initialize()
+    t0 = time.perf_counter()
+    try:
+        simulator.AdvanceTo(s.simulation.duration)
+    except KeyboardInterrupt:
+        monitor.status, monitor.status_time = "interrupted", context.get_time()
+        monitor.message = f"interrupted by the user at t = {context.get_time():.4f} s"
+    except RuntimeError as e:
+        if monitor.status == "ok":
+            monitor.status, monitor.status_time = "diverged", context.get_time()
+            first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+            monitor.message = f"the simulation failed at t = {context.get_time():.4f} s: {first}"
+    wall = time.perf_counter() - t0
+    if progress:
+        monitor._print(context.get_time(), wall, end="\n")
+    logs = {k: v.FindLog(context) for k, v in pd.loggers.items()}
+    n = min(log.num_samples() for log in logs.values())
+    t = logs["finger_state"].sample_times()[:n]
+    data = {k: log.data()[:, :n].T for k, log in logs.items()}
+    result = Result(
+        scenario=s, t=t, finger_state=data["finger_state"], object_state=data["object_state"],
+        torque=data["torque"], gamma=data["gamma"][:, 0], contacts=data["contacts"],
+        energy=data.get("energy", np.zeros((0, 0))), status=monitor.status,
+        status_time=monitor.status_time, status_message=monitor.message, wall_time_s=wall,
+        initial_forces=[float(f) for f in init.forces])
+    result.summary = summarize(result)
+    return result
