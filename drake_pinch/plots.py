@@ -59,7 +59,9 @@ def quicklook(result: Result, path: str | Path) -> Path:
     a.legend(fontsize=8)
     for a in ax.flat:
         a.grid(alpha=0.3)
-    status = result.status if result.status == "ok" else f"{result.status} at {result.status_time:.3f} s"
+    status = result.status
+    if result.status != "ok" and result.status_time is not None:
+        status = f"{result.status} at {result.status_time:.3f} s"
     fig.suptitle(f"{s.name}: {s.object.shape}, {result.backend} backend ({status})")
     fig.tight_layout()
     path = Path(path)

@@ -136,7 +136,7 @@ def add_hydroelastic_backend(builder, scenario: Scenario) -> PlantHandles:
     obj_body = plant.GetBodyByName("object", obj_inst)
     planar = plant.AddJoint(PlanarJoint("object_planar", plant.world_frame(),
                                         obj_body.body_frame(), damping=[0.0, 0.0, 0.0]))
-    for i, inst in enumerate(fingers):
+    for inst in fingers:
         for j in range(3):
             # The SDFormat parser gives each revolute joint an actuator.
             act = plant.GetJointActuatorByName(f"joint{j + 1}", inst)
