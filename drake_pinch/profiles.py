@@ -222,7 +222,8 @@ def polygon(vertices) -> Profile:
     n = len(V)
     for i in range(n):
         a, b, c = V[i], V[(i + 1) % n], V[(i + 2) % n]
-        if np.cross(b - a, c - b) <= 0:
+        e1, e2 = b - a, c - b
+        if e1[0] * e2[1] - e1[1] * e2[0] <= 0:
             raise ValueError(
                 f"vertex {(i + 1) % n} makes the polygon non-convex or clockwise; "
                 "give convex vertices counter-clockwise"
