@@ -1,0 +1,69 @@
+"""Benchmark: every preset case on a backend, one line each with the real-time factor and the
+equilibrium residuals of Section 4 at the end of the run.
+
+Usage: python tools/bench.py [--backend hydroelastic|rolling] [--duration 5] [--time-step DT]
+                             [--resolution-hint H]
+"""
+
+import argparse
+import time
+
+from drake_pinch.scenario import load_scenario, validate
+from drake_pinch.sim import simulate
+
+CASES = [
+    ("paper-parallel", 0.0, False), ("paper-parallel", 45.0, False),
+    ("paper-parallel", 90.0, False), ("paper-parallel", None, True),
+    ("paper-trapezoid", 45.0, False), ("paper-halfdisk", 45.0, False),
+    ("paper-halfdisk", 0.0, False), ("paper-halfdisk", None, True),
+    ("paper-disk", 45.0, False),
+]
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--backend", default="hydroelastic", choices=("hydroelastic", "rolling"))
+    p.add_argument("--duration", type=float, default=5.0, help="simulated seconds per case")
+    p.add_argument("--time-step", type=float, help="discrete plant step (hydroelastic), s")
+    p.add_argument("--resolution-hint", type=float, help="tip mesh resolution hint, m")
+    a = p.parse_args()
+    print(f"backend {a.backend}, {a.duration:g} s simulated per case")
+    print(f"{'case':34s} {'RTF':>6s} {'wall s':>7s}  {'par°':>8s} {'|fc-fd| N':>9s} "
+          f"{'(27)_1°':>8s} {'(27)_2°':>8s} {'max|qd|':>8s} {'settle s':>8s}  status")
+    total_sim = total_wall = 0.0
+    for preset, gamma, transition in CASES:
+        s = load_scenario(preset)
+        g = s.controller.gamma
+        if transition:
+            g.kind, g.from_deg, g.to_deg, g.t0, g.rate = "transition", 90.0, 0.0, 2.0, 10.0
+        else:
+            g.kind, g.gamma_deg = "constant", gamma
+        s.simulation.backend = a.backend
+        s.simulation.duration = a.duration
+        s.simulation.progress = False
+        if a.time_step:
+            s.simulation.time_step = a.time_step
+        if a.resolution_hint:
+            s.tips.resolution_hint = a.resolution_hint
+        validate(s)
+        t0 = time.perf_counter()
+        r = simulate(s)
+        wall = time.perf_counter() - t0
+        sm = r.summary
+        eq = {k: v for k, v in sm["equilibrium"].items()}
+        res = [v["residual"] for v in eq.values()]
+        name = f"{preset} " + ("90->0 transition" if transition else f"gamma={gamma:g}")
+        fc = max(abs(res[1]), abs(res[2]))
+        settle = sm["settling_time"]
+        print(f"{name:34s} {sm['real_time_factor']:6.2f} {wall:7.1f}  {res[0]:+8.3f} "
+              f"{fc:9.2e} {res[3]:+8.3f} {res[4]:+8.3f} {res[-1]:8.1e} "
+              f"{settle if settle is not None else float('nan'):8.2f}  "
+              f"{sm['status']}{'' if sm['equilibrium_ok'] else ' (report: FAIL)'}", flush=True)
+        total_sim += sm["duration"]
+        total_wall += sm["wall_time_s"]
+    print(f"overall: {total_sim:.1f} s simulated in {total_wall:.1f} s of simulation wall time "
+          f"= {total_sim / total_wall:.2f}x real time")
+
+
+if __name__ == "__main__":
+    main()
