@@ -136,8 +136,13 @@ def finger_sdf(s: Scenario) -> str:
     return _FINGER.format(links="\n".join(links), joints="\n".join(joints))
 
 
-def object_mesh_obj(profile: Profile, thickness: float, arc_segments: int = 256) -> str:
-    """Wavefront OBJ of the profile extruded symmetrically in z (a convex prism)."""
+def object_mesh_obj(profile: Profile, thickness: float, arc_segments: int = 64) -> str:
+    """Wavefront OBJ of the profile extruded symmetrically in z (a convex prism).
+
+    64 segments per full circle: the half-disk's arc gets 32 facets of 5.6°, so a 4 N patch
+    (~40° of arc) spans ~7 of them. Measured against 128 and 256: the same equilibrium within
+    0.03°, and 1.4x / 1.6x faster (fewer contact polygons for SAP).
+    """
     P = profile.polygon(arc_segments)
     n = len(P)
     h = thickness / 2
