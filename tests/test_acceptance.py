@@ -50,11 +50,12 @@ def test_non_parallel_objects_at_45_deg(case, preset):
 
 
 def test_halfdisk_transition_keeps_the_grasp(case):
-    """Grasp kept and forces at f_d after 90° → 0°. The angle relations are held to 1°, not the
-    0.3° of the flat cases: Section 4 assumes a point contact (assumption iii), and a
-    hydroelastic patch of half-angle θ ≈ a/R (a ≈ 7 mm, R = 20 mm) on the arc shortens the
-    friction's lever about the tip centre by ≈ R(⟨sec θ⟩ - 1) ≈ 0.6 mm of r - Δx ≈ 7.3 mm; at
-    λ ≈ 0.8 N this shifts eq. (27) by ≈ 0.7°. (It shrinks with the patch: 0.40° at E = 1 MPa.)"""
+    """Grasp kept and forces at f_d after 90° → 0°. The angle relations are held to 1° (measured:
+    0.58°), not the 0.3° of the other cases: Section 4 assumes a concentrated contact force at
+    r - Δx from the tip centre (assumption iii), while the hydroelastic patch spans ~40° of the
+    arc; its tangential force then acts on the tip with a lever 4 % shorter than r - Δx
+    (6.95 mm against 7.24 mm, from the plant's contact wrench), a torque deficit of ≈ 0.35° of
+    φ (README, "Known deviation"). The residual shrinks with the patch (0.40° at E = 1 MPa)."""
     r = case("paper-halfdisk", transition=True)
     ser = _check(r, angle_tol_deg=1.0, parallel_tol_deg=0.5)
     assert np.all(ser.dx[1:] > 0.5e-3)
