@@ -1,0 +1,185 @@
+"""``drake-pinch reproduce``: every simulation case of Section 6, run in parallel, and the
+paper's Figs. 2-16 with a summary table.
+
+Cases: {parallel, trapezoid, halfdisk (the paper's curved object), disk (the other reading)} ×
+γ_s ∈ {0°, 45°, 90°}, and the 90° → 0° transition on the half-disk (and, as an extra, on the
+parallel object). Each case runs in its own process (spawn), its Result saved under
+``OUT/cases/<case>-<backend>/``; figures go to ``OUT/`` as PNG (and PDF).
+
+Fig. 3's internal-force manipulability ellipses follow Chiacchio, Chiaverini, Sciavicco and
+Siciliano, "Global task space manipulability ellipsoids for multiple-arm systems", IEEE T-RA
+7(5), 1991 (the paper's refs. 43-45): with the relative Jacobian of the two tip positions,
+J_R = [J_v1, -J_v2] (2×6), the internal (squeezing) forces h that unit-norm joint torques can
+produce are the ellipse {h : hᵀ J_R J_Rᵀ h ≤ 1}, drawn at the midpoint of the tips.
+"""
+
+from __future__ import annotations
+
+import csv
+import multiprocessing as mp
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+
+OBJECTS = ("parallel", "trapezoid", "halfdisk", "disk")
+GAMMAS = (0.0, 45.0, 90.0)
+DURATION = {"hydroelastic": 5.0, "rolling": 10.0}
+
+
+@dataclass(frozen=True)
+class Case:
+    shape: str
+    gamma_deg: float | None  # None: the transition
+    backend: str
+
+    @property
+    def name(self) -> str:
+        g = "transition" if self.gamma_deg is None else f"gamma{self.gamma_deg:g}"
+        return f"{self.shape}-{g}-{self.backend}"
+
+
+def cases(backends) -> list[Case]:
+    out = [Case(o, g, b) for b in backends for o in OBJECTS for g in GAMMAS]
+    out += [Case(o, None, b) for b in backends for o in ("halfdisk", "parallel")]
+    return out
+
+
+def scenario_for(case: Case):
+    from .scenario import load_scenario, validate
+
+    s = load_scenario(f"paper-{case.shape}")
+    g = s.controller.gamma
+    if case.gamma_deg is None:
+        g.kind, g.from_deg, g.to_deg, g.t0, g.rate = "transition", 90.0, 0.0, 2.0, 10.0
+    else:
+        g.kind, g.gamma_deg = "constant", case.gamma_deg
+    s.name = case.name
+    s.simulation.backend = case.backend
+    s.simulation.duration = DURATION[case.backend]
+    s.simulation.progress = False
+    return validate(s)
+
+
+def _run_one(case: Case, out_dir: str, html: bool) -> tuple[str, str, float]:
+    """Runs in a worker process; returns (case name, status, wall seconds)."""
+    import os
+
+    os.environ.setdefault("MPLBACKEND", "Agg")
+    from .sim import simulate
+
+    s = scenario_for(case)
+    folder = Path(out_dir) / "cases" / case.name
+    meshcat = None
+    if html:
+        from .visualize import start_meshcat
+
+        meshcat = start_meshcat()
+    t0 = time.perf_counter()
+    kwargs = {"html": str(folder / "recording.html")} if html else {}
+    result = simulate(s, meshcat=meshcat, **kwargs)
+    result.save(folder)
+    return case.name, result.status, time.perf_counter() - t0
+
+
+def _progress(done: int, total: int, t0: float, last: str) -> None:
+    n = int(30 * done / total)
+    sys.stderr.write(f"\r  [{'#' * n}{'.' * (30 - n)}] {done}/{total} cases, "
+                     f"{time.perf_counter() - t0:6.1f} s  {last[:40]:40s}")
+    sys.stderr.flush()
+
+
+def run_cases(todo: list[Case], out: Path, jobs: int, html: bool = False) -> dict[str, str]:
+    """Runs the cases over `jobs` processes (spawn-safe) with a progress bar."""
+    statuses = {}
+    t0 = time.perf_counter()
+    _progress(0, len(todo), t0, "")
+    if jobs <= 1:
+        for k, c in enumerate(todo, 1):
+            name, status, _ = _run_one(c, str(out), html)
+            statuses[name] = status
+            _progress(k, len(todo), t0, f"{name}: {status}")
+    else:
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as pool:
+            futures = {pool.submit(_run_one, c, str(out), html): c for c in todo}
+            for k, fut in enumerate(as_completed(futures), 1):
+                c = futures[fut]
+                try:
+                    name, status, _ = fut.result()
+                except Exception as e:  # keep the other cases; report this one
+                    name, status = c.name, f"failed: {str(e).strip().splitlines()[0]}"
+                statuses[name] = status
+                _progress(k, len(todo), t0, f"{name}: {status}")
+    sys.stderr.write("\n")
+    return statuses
+
+
+def reproduce(out: Path, backends, jobs: int, html: bool = False, only=None) -> dict:
+    """Runs every case (or those whose name contains one of `only`), then writes the figures
+    and summary tables. Returns {case name: status}."""
+    out.mkdir(parents=True, exist_ok=True)
+    todo = [c for c in cases(backends) if not only or any(o in c.name for o in only)]
+    if not todo:
+        raise ValueError(f"--only {' '.join(only)} matches no case; cases are named like "
+                         f"{cases(backends)[0].name}")
+    statuses = run_cases(todo, out, jobs, html)
+    from .figures import write_all
+
+    write_all(out, todo)
+    write_tables(out, todo)
+    return statuses
+
+
+def _load(out: Path, case: Case):
+    from .result import Result
+
+    folder = out / "cases" / case.name
+    return Result.load(folder) if (folder / "result.npz").is_file() else None
+
+
+def write_tables(out: Path, todo: list[Case]) -> None:
+    from .metrics import series
+
+    rows = []
+    for c in todo:
+        r = _load(out, c)
+        if r is None:
+            continue
+        sm, ser = r.summary, series(r)
+        f = sm["final"]
+        eq = sm["equilibrium"]
+        res27 = [v["residual"] for k, v in eq.items() if "(27)" in k]
+        rows.append({
+            "case": c.name.rsplit("-", 1)[0], "backend": c.backend, "status": sm["status"],
+            "f_c1 [N]": f["contact_force"][0], "f_c2 [N]": f["contact_force"][1],
+            "dx1 [mm]": f["deformation"][0] * 1e3, "dx2 [mm]": f["deformation"][1] * 1e3,
+            "alpha [deg]": f["alpha_deg"], "phi0 [deg]": f["phi0_deg"],
+            "phi2-phi1 [deg]": f["relative_orientation_deg"],
+            "beta1 [deg]": f["beta_deg"][0], "beta2 [deg]": f["beta_deg"][1],
+            "(27) residual [deg]": max(res27, key=abs),
+            "parallelism [deg]": f["parallelism_deg"],
+            "max force angle [deg]": sm["max_force_angle_deg"],
+            "max force angle after 10 ms [deg]": sm["max_force_angle_after_10ms_deg"],
+            "settling time [s]": sm["settling_time"],
+            "equilibrium ok": sm["equilibrium_ok"],
+            "RTF": sm["real_time_factor"],
+        })
+        del ser
+    if not rows:
+        return
+    keys = list(rows[0])
+    with open(out / "summary.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=keys)
+        w.writeheader()
+        w.writerows(rows)
+
+    def fmt(v):
+        if isinstance(v, float):
+            return f"{v:.4g}"
+        return "—" if v is None else str(v)
+
+    lines = ["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
+    lines += ["| " + " | ".join(fmt(r[k]) for k in keys) + " |" for r in rows]
+    (out / "summary.md").write_text(
+        "# Section 6 cases, final values\n\n" + "\n".join(lines) + "\n")
