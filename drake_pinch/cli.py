@@ -85,6 +85,27 @@ def cmd_summary(args) -> int:
     return EXIT_OK
 
 
+def cmd_reproduce(args) -> int:
+    import os
+
+    from .reproduce import reproduce
+
+    backends = ["hydroelastic", "rolling"] if args.backend == "both" else [args.backend]
+    jobs = args.jobs or max(1, os.cpu_count() or 1)
+    out = Path(args.out)
+    try:
+        statuses = reproduce(out, backends, jobs, html=args.html, only=args.only)
+    except ValueError as e:
+        return _fail(str(e))
+    bad = {k: v for k, v in statuses.items() if v != "ok"}
+    print(f"wrote the figures, summary.md and summary.csv to {out}")
+    if bad:
+        return _fail("cases that did not end ok: " + ", ".join(f"{k} ({v})"
+                                                                for k, v in bad.items()),
+                     EXIT_RUN_FAILED)
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="drake-pinch",
@@ -105,6 +126,15 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--out", help="output folder (default runs/<scenario>-<backend>)")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
     r.set_defaults(func=cmd_run)
+
+    rp = sub.add_parser("reproduce", help="run every Section 6 case and draw Figs. 2-16")
+    rp.add_argument("--backend", choices=("rolling", "hydroelastic", "both"),
+                    default="rolling", help="plant backend(s) (default rolling, the paper's model)")
+    rp.add_argument("--out", default="runs/reproduce", help="output folder")
+    rp.add_argument("--jobs", type=int, help="parallel processes (default: all cores)")
+    rp.add_argument("--only", nargs="+", help="only the cases whose name contains one of these")
+    rp.add_argument("--html", action="store_true", help="also write a Meshcat recording per case")
+    rp.set_defaults(func=cmd_reproduce)
 
     ls = sub.add_parser("list", help="list the preset scenarios")
     ls.set_defaults(func=cmd_list)
