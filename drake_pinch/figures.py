@@ -182,6 +182,14 @@ def write_all(out: Path, todo) -> None:
             _transition_figures(out, by_backend)
 
 
+def _force_angle_figure(out, by_backend, title, stem):
+    fig, ax = plt.subplots(figsize=(6, 4))
+    _tplot(ax, by_backend,
+           lambda s, r: [np.degrees(s.force_angle[:, 0]), np.degrees(s.force_angle[:, 1])],
+           [r"$\tan^{-1}(\lambda_1/f_1)$", r"$\tan^{-1}(\lambda_2/f_2)$"], "[deg]", title)
+    _save(fig, out, stem)
+
+
 def _steady_figures(out, by_backend):
     deg = np.degrees
     r0 = next(iter(by_backend.values()))
@@ -207,11 +215,7 @@ def _steady_figures(out, by_backend):
            [r"$\phi$", r"$\beta_1$", r"$\beta_2$"], "[deg]",
            r"Fig. 9b: angles $\phi$ and $\beta_i$")
     _save(fig, out, "fig09_angles")
-    fig, ax = plt.subplots(figsize=(6, 4))
-    _tplot(ax, by_backend, lambda s, r: [deg(s.force_angle[:, 0]), deg(s.force_angle[:, 1])],
-           [r"$\tan^{-1}(\lambda_1/f_1)$", r"$\tan^{-1}(\lambda_2/f_2)$"], "[deg]",
-           "Fig. 10: force angles")
-    _save(fig, out, "fig10_force_angles")
+    _force_angle_figure(out, by_backend, "Fig. 10: force angles", "fig10_force_angles")
     fig, ax = plt.subplots(figsize=(6, 4))
     _tplot(ax, by_backend, lambda s, r: [s.dx[:, 0] * 1e3, s.dx[:, 1] * 1e3],
            [r"$\Delta x_1$", r"$\Delta x_2$"], "[mm]", "Fig. 11: fingertip deformation")
@@ -230,11 +234,8 @@ def _transition_figures(out, by_backend):
         ax[0, j].set_xlabel("x [mm]")
         ax[0, j].set_ylabel("y [mm]")
     _save(fig, out, "fig12_transition_configurations")
-    fig, ax = plt.subplots(figsize=(6, 4))
-    _tplot(ax, by_backend, lambda s, r: [deg(s.force_angle[:, 0]), deg(s.force_angle[:, 1])],
-           [r"$\tan^{-1}(\lambda_1/f_1)$", r"$\tan^{-1}(\lambda_2/f_2)$"], "[deg]",
-           "Fig. 15: force angles during the transition")
-    _save(fig, out, "fig15_force_angles")
+    _force_angle_figure(out, by_backend, "Fig. 15: force angles during the transition",
+                        "fig15_force_angles")
     fig, ax = plt.subplots(figsize=(7, 4.5))
     _tplot(ax, by_backend, lambda s, r: [deg(s.alpha), deg(s.phi0), deg(s.phi_ctrl),
                                          deg(s.beta[:, 0]), deg(s.beta[:, 1]),
