@@ -1,4 +1,4 @@
-"""The ``drake-pinch`` command line: run, list (and, where built, reproduce, view)."""
+"""The ``drake-pinch`` command line: run, list, summary, view (and, where built, reproduce)."""
 
 from __future__ import annotations
 
@@ -60,17 +60,44 @@ def cmd_run(args) -> int:
     print(f"drake-pinch: {s.name} ({s.object.shape}, {s.simulation.backend}), "
           f"{s.simulation.duration:g} s simulated", file=sys.stderr)
     try:
-        result = simulate(s)
+        result = simulate(s, html=args.html)
     except ScenarioError as e:
         return _fail(str(e))
     result.save(out)
     png = quicklook(result, out / "quicklook.png")
     print(format_report(result.summary))
     print(f"wrote {out / 'result.npz'}, {out / 'summary.json'}, {png}")
+    if args.html:
+        print(f"wrote {args.html} (standalone Meshcat recording: open it in a browser)")
     if result.status != "ok":
         return _fail(f"run stopped: {result.status_message} (data up to then kept in {out})",
                      EXIT_RUN_FAILED)
     return EXIT_OK
+
+
+def cmd_view(args) -> int:
+    from .scenario import ScenarioError, load_scenario
+
+    try:
+        s = _apply_overrides(load_scenario(args.scenario), args)
+    except (ScenarioError, ValueError) as e:
+        return _fail(str(e))
+    try:
+        from .view import run_view
+        from .visualize import start_meshcat
+
+        meshcat = start_meshcat(args.port)
+        print(f"drake-pinch view: {s.name} ({s.object.shape}, {s.simulation.backend}) at "
+              f"{meshcat.web_url()}", flush=True)
+        outcome = run_view(s, meshcat, max_time=args.max_time,
+                           realtime_rate=args.realtime_rate)
+    except ScenarioError as e:
+        return _fail(str(e))
+    except KeyboardInterrupt:
+        return EXIT_OK
+    print(f"drake-pinch view: {outcome.reason} at t = {outcome.sim_time:.2f} s",
+          file=sys.stderr)
+    return EXIT_RUN_FAILED if outcome.reason == "diverged" else EXIT_OK
 
 
 def cmd_summary(args) -> int:
@@ -125,7 +152,27 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--time-step", type=float, help="discrete plant time step in seconds")
     r.add_argument("--out", help="output folder (default runs/<scenario>-<backend>)")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
+    r.add_argument("--html", metavar="FILE",
+                   help="also record the run in Meshcat (on localhost) and write it to FILE as "
+                        "a standalone HTML page that plays from disk")
     r.set_defaults(func=cmd_run)
+
+    v = sub.add_parser("view", help="watch and steer a scenario live in Meshcat (localhost)")
+    v.add_argument("scenario", help="a preset name (see 'drake-pinch list') or a YAML file")
+    v.add_argument("--backend", choices=("hydroelastic", "rolling"), help="plant backend")
+    v.add_argument("--time-step", type=float, help="discrete plant time step in seconds")
+    v.add_argument("--gamma-deg", type=float,
+                   help="start the gamma_s slider here (degrees; default the scenario's "
+                        "gamma_s at t = 0)")
+    v.add_argument("--port", type=int,
+                   help="Meshcat port on localhost (default the first free one from 7000)")
+    v.add_argument("--realtime-rate", type=float, default=1.0,
+                   help="target simulated seconds per wall-clock second (0: as fast as "
+                        "possible; default 1)")
+    v.add_argument("--max-time", type=float,
+                   help="stop after this many simulated seconds (default: run until Stop "
+                        "or Ctrl-C)")
+    v.set_defaults(func=cmd_view, transition=False, duration=None, no_progress=True)
 
     rp = sub.add_parser("reproduce", help="run every Section 6 case and draw Figs. 2-16")
     rp.add_argument("--backend", choices=("rolling", "hydroelastic", "both"),

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder, EventStatus
+from pydrake.systems.framework import DiagramBuilder, EventStatus, OutputPort, System
 from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 
 from .backends import CONTACT_SIZE, PlantHandles
@@ -29,6 +29,7 @@ class PinchDiagram:
     gamma_source: object
     loggers: dict = field(default_factory=dict)
     meshcat: object = None
+    visualization: object = None  # visualize.Visualization when built with a Meshcat
 
 
 def add_backend(builder: DiagramBuilder, scenario: Scenario) -> PlantHandles:
@@ -48,9 +49,10 @@ def build_diagram(scenario: Scenario, meshcat=None, gamma_source=None, fd_source
     Args:
         scenario: a validated Scenario.
         meshcat: a pydrake Meshcat to visualise in (optional).
-        gamma_source: an output port giving γ_s (rad); default a TrajectorySource of the
+        gamma_source: a source System (added to the diagram; its output port 0 gives γ_s in
+            rad), or a function builder -> output port; default a TrajectorySource of the
             scenario's schedule.
-        fd_source: an output port giving f_d (N); default the scenario's constant f_d.
+        fd_source: the same for f_d (N); default the scenario's constant f_d.
         log: add VectorLogSink loggers.
     """
     s = scenario
@@ -65,6 +67,8 @@ def build_diagram(scenario: Scenario, meshcat=None, gamma_source=None, fd_source
         else torque
     builder.Connect(applied, handles.torque_input)
     source = None
+    gamma_source = _source_port(builder, gamma_source)
+    fd_source = _source_port(builder, fd_source)
     if gamma_source is None:
         source = builder.AddSystem(
             TrajectorySource(gamma_trajectory(s.controller.gamma, s.simulation.duration)))
@@ -89,13 +93,24 @@ def build_diagram(scenario: Scenario, meshcat=None, gamma_source=None, fd_source
                            *[(k, v) for k, v in handles.extra.items()
                              if k == "energy"]):
             loggers[name] = LogVectorOutput(port, builder, period)
+    visualization = None
     if meshcat is not None:
         from .visualize import add_visualization
 
-        add_visualization(builder, handles, s, meshcat)
+        visualization = add_visualization(builder, handles, s, meshcat)
     diagram = builder.Build()
     diagram.set_name(f"drake_pinch[{s.name}, {s.simulation.backend}]")
-    return PinchDiagram(diagram, handles, controller, source, loggers, meshcat)
+    return PinchDiagram(diagram, handles, controller, source, loggers, meshcat, visualization)
+
+
+def _source_port(builder: DiagramBuilder, source):
+    """An output port of `builder` from a System (added here), a builder -> port function or
+    None. (A port of a system outside `builder` cannot be connected.)"""
+    if source is None or isinstance(source, OutputPort):
+        return source
+    if isinstance(source, System):
+        return builder.AddSystem(source).get_output_port(0)
+    return source(builder)
 
 
 def initial_state(pd: PinchDiagram, context, s: Scenario) -> InitialState:
@@ -158,16 +173,24 @@ class _Monitor:
 
 
 def simulate(scenario: Scenario, meshcat=None, progress: bool | None = None,
-             realtime_rate: float = 0.0) -> Result:
+             realtime_rate: float = 0.0, html=None) -> Result:
     """Runs the scenario and returns its Result (with summary and equilibrium report).
 
     A run that loses a contact or diverges stops early with that status; everything logged up
     to then is kept. Bad scenarios raise ScenarioError before anything runs.
+
+    Args:
+        html: a path: record the run in Meshcat (a localhost one is started when `meshcat` is
+            None) and write it there as a standalone HTML page that plays from disk.
     """
     from .metrics import summarize
 
     s = scenario
     progress = s.simulation.progress if progress is None else progress
+    if html is not None and meshcat is None:
+        from .visualize import start_meshcat
+
+        meshcat = start_meshcat()
     pd = build_diagram(s, meshcat=meshcat)
     simulator = Simulator(pd.diagram)
     context = simulator.get_mutable_context()
@@ -179,8 +202,8 @@ def simulate(scenario: Scenario, meshcat=None, progress: bool | None = None,
     simulator.set_target_realtime_rate(realtime_rate)
     monitor = _Monitor(pd, s, progress)
     simulator.set_monitor(monitor)
-    if meshcat is not None and hasattr(pd, "visualizer"):
-        pass
+    if html is not None:
+        pd.visualization.start_recording()
     simulator.Initialize()
     t0 = time.perf_counter()
     try:
@@ -196,6 +219,8 @@ def simulate(scenario: Scenario, meshcat=None, progress: bool | None = None,
     wall = time.perf_counter() - t0
     if progress:
         monitor._print(context.get_time(), wall, end="\n")
+    if html is not None:
+        pd.visualization.write_html(html)
     logs = {k: v.FindLog(context) for k, v in pd.loggers.items()}
     n = min(log.num_samples() for log in logs.values())
     t = logs["finger_state"].sample_times()[:n]

@@ -1,0 +1,337 @@
+"""Meshcat visualisation of the pinch, for both plant backends, live and recorded.
+
+``add_visualization(builder, handles, scenario, meshcat)`` (called by ``sim.build_diagram`` when
+it is given a Meshcat) adds:
+
+- hydroelastic backend (a SceneGraph): a ``MeshcatVisualizer`` of the illustration geometry
+  (``/drake/visualizer``), one of the proximity geometry (``/drake/proximity``, hidden by default:
+  tick it in the Meshcat control tree to see the tips' hydroelastic meshes) and a
+  ``ContactVisualizer`` of the hydroelastic forces, moments and pressure patches
+  (``/drake/contact_forces``);
+- backends without a SceneGraph (rolling): :class:`PinchScene` draws the fingers (boxes), the tips
+  (spheres) and the object (its extruded profile) from the finger_state/object_state ports;
+- both: :class:`PinchScene` draws the fingertip line t1t2 (dark red), the interaction line c1c2
+  (purple), the contact points and the contact force on the object at each c_i (green arrows,
+  ``NEWTONS_PER_METER``) from the contacts port, all under ``/drake/pinch``.
+
+Every transform and property :class:`PinchScene` sends carries the context time, so a Meshcat
+recording (:meth:`Visualization.start_recording`) captures it along with Drake's visualizers;
+lines and arrows are fixed unit shapes moved and scaled by transforms and "scale" properties for
+that reason (Meshcat animations cannot change geometry). The one thing a recording cannot follow
+is the shape of the ContactVisualizer's hydroelastic pressure patches: the HTML shows each
+patch's last shape, carried along by its recorded centroid.
+
+Meshcat listens on localhost only (:func:`start_meshcat`); pydrake's ``StartMeshcat()`` listens
+on every interface.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from pydrake.geometry import (
+    Box,
+    Cylinder,
+    Meshcat,
+    MeshcatCone,
+    MeshcatParams,
+    MeshcatVisualizer,
+    MeshcatVisualizerParams,
+    Rgba,
+    Role,
+    Sphere,
+)
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.systems.framework import LeafSystem
+
+from .backends import CONTACT_SIZE, PlantHandles
+from .initial import finger_models
+from .profiles import profile_for
+from .scenario import Scenario
+
+PREFIX = "pinch"  # PinchScene's Meshcat path, under /drake
+FPS = 64.0  # publish rate of every visualizer, and frame rate of recordings
+NEWTONS_PER_METER = 400.0  # arrow length: 4 N draws 10 mm
+FORCE_THRESHOLD = 0.01  # N; weaker contact forces are not drawn
+
+# Colours: the models' own (models/fingers/finger.sdf, models/objects/*.sdf) for the bodies.
+LINK_RGBA = Rgba(0.6, 0.6, 0.66, 1.0)
+BASE_RGBA = Rgba(0.3, 0.3, 0.35, 1.0)
+TIP_RGBA = Rgba(0.95, 0.55, 0.2, 0.85)
+OBJECT_RGBA = Rgba(0.25, 0.55, 0.85, 0.9)
+TIP_LINE_RGBA = Rgba(0.75, 0.05, 0.05, 1.0)  # t1 t2
+CONTACT_LINE_RGBA = Rgba(0.55, 0.1, 0.8, 1.0)  # c1 c2
+FORCE_RGBA = Rgba(0.1, 0.65, 0.2, 1.0)
+POINT_RGBA = Rgba(0.1, 0.1, 0.1, 1.0)
+
+
+def start_meshcat(port: int | None = None) -> Meshcat:
+    """A Meshcat server on localhost (the first free port from 7000 unless `port` is given)."""
+    return Meshcat(MeshcatParams(host="localhost", port=port))
+
+
+def set_camera(meshcat: Meshcat, scenario: Scenario) -> None:
+    """Looks at the pinch from +z (nearly top-down, so {P}'s y points up the screen), hides the
+    grid and axes (metres wide; the scene is a few centimetres)."""
+    s = scenario
+    reach = sum(s.fingers.lengths) + s.tips.radius
+    target = np.array([s.fingers.spacing / 2, 0.55 * reach, 0.0])
+    meshcat.SetCameraPose(target + np.array([0.0, -0.3 * reach, 1.25 * reach]), target)
+    meshcat.SetProperty("/Grid", "visible", False)
+    meshcat.SetProperty("/Axes", "visible", False)
+
+
+def _rz(angle: float) -> RotationMatrix:
+    return RotationMatrix.MakeZRotation(angle)
+
+
+class PinchScene(LeafSystem):
+    """Draws the tip line t1t2, the interaction line c1c2, the contact points and forces and,
+    where asked, the fingers, tips and object, from the backend ports.
+
+    Input ports:
+        finger_state (12): [q1, q2, q̇1, q̇2].
+        object_state (6): [x_o, y_o, θ_o, ẋ_o, ẏ_o, θ̇_o].
+        contacts (14): per tip, backends.CONTACT_FIELDS.
+
+    It publishes at initialization and every 1/FPS s; each SetTransform/SetProperty carries the
+    context time, so it lands in a running Meshcat recording. Overlays are drawn just above the
+    tips and the object (z = max(r, thickness/2) + 1 mm) so the top-down camera sees them.
+    """
+
+    def __init__(self, meshcat: Meshcat, scenario: Scenario, draw_bodies: bool,
+                 prefix: str = PREFIX, period: float = 1.0 / FPS):
+        super().__init__()
+        s = scenario
+        self._meshcat = meshcat
+        self._prefix = prefix
+        self._draw_bodies = draw_bodies
+        self._fingers = finger_models(s)
+        self._lengths = np.asarray(s.fingers.lengths, dtype=float)
+        self._r = s.tips.radius
+        self._z = max(s.tips.radius, s.object.thickness / 2) + 1e-3
+        self._arrow_radius = 4e-4
+        self._head = 2e-3  # arrowhead length, m
+        self._finger_state = self.DeclareVectorInputPort("finger_state", 12)
+        self._object_state = self.DeclareVectorInputPort("object_state", 6)
+        self._contacts = self.DeclareVectorInputPort("contacts", 2 * CONTACT_SIZE)
+        self.DeclareInitializationPublishEvent(self._publish)
+        self.DeclarePeriodicPublishEvent(period, 0.0, self._publish)
+        self.DeclareForcedPublishEvent(self._publish)
+        self._setup(s)
+
+    # -- scene tree -----------------------------------------------------------------------
+    def _path(self, *parts: str) -> str:
+        return "/".join((self._prefix, *parts))
+
+    def _setup(self, s: Scenario) -> None:
+        m = self._meshcat
+        unit = np.array([[0.0, 1.0], [0.0, 0.0], [0.0, 0.0]])  # (0,0,0) -> (1,0,0)
+        m.SetLine(self._path("lines", "t1t2", "unit"), unit, 3.0, TIP_LINE_RGBA)
+        m.SetLine(self._path("lines", "c1c2", "unit"), unit, 3.0, CONTACT_LINE_RGBA)
+        for i in (1, 2):
+            m.SetObject(self._path("contact_points", f"c{i}"), Sphere(6e-4), POINT_RGBA)
+            self._setup_arrow(self._path("contact_forces", f"tip{i}"))
+        if self._draw_bodies:
+            self._setup_bodies(s)
+
+    def _setup_arrow(self, path: str) -> None:
+        """An arrow whose apex is at its frame's origin, pointing along +z; its length is set
+        by the "scale" of path/shaft/scaled (a unit cylinder)."""
+        m, h, rad = self._meshcat, self._head, self._arrow_radius
+        flip = RotationMatrix.MakeXRotation(np.pi)
+        m.SetObject(path + "/head", MeshcatCone(h, 2.5 * rad, 2.5 * rad), FORCE_RGBA)
+        m.SetTransform(path + "/head", RigidTransform(flip))
+        m.SetTransform(path + "/shaft", RigidTransform(flip, [0.0, 0.0, -h]))
+        m.SetObject(path + "/shaft/scaled/cylinder", Cylinder(rad, 1.0), FORCE_RGBA)
+        m.SetTransform(path + "/shaft/scaled/cylinder", RigidTransform([0.0, 0.0, 0.5]))
+
+    def _setup_bodies(self, s: Scenario) -> None:
+        m = self._meshcat
+        w = 0.007  # link width and depth, as models/fingers/finger.sdf
+        for i in (1, 2):
+            base = self._fingers[i - 1].base
+            m.SetObject(self._path("bodies", f"finger{i}", "base"), Box(0.014, 0.008, 0.014),
+                        BASE_RGBA)
+            m.SetTransform(self._path("bodies", f"finger{i}", "base"),
+                           RigidTransform([base[0], base[1] - 0.004, 0.0]))
+            for j, L in enumerate(self._lengths, start=1):
+                m.SetObject(self._path("bodies", f"finger{i}", f"link{j}"), Box(L, w, w),
+                            LINK_RGBA)
+            m.SetObject(self._path("bodies", f"finger{i}", "tip"), Sphere(self._r), TIP_RGBA)
+        V, F = prism_mesh(profile_for(s.object).polygon(256), s.object.thickness)
+        m.SetTriangleMesh(self._path("bodies", "object", "mesh"), V.T, F.T, OBJECT_RGBA)
+
+    # -- publishing -----------------------------------------------------------------------
+    def _set_visible(self, path: str, visible: bool, t: float) -> None:
+        # Sent at every publish, not only on change: a recording may start at any time.
+        self._meshcat.SetProperty(path, "visible", visible, t)
+
+    def _segment(self, path: str, a: np.ndarray, b: np.ndarray, t: float) -> None:
+        """Moves the unit line at path/unit onto a -> b (in the plane z = overlay height)."""
+        ok = np.all(np.isfinite(a)) and np.all(np.isfinite(b))
+        d = b - a if ok else np.zeros(2)
+        length = float(np.hypot(*d))
+        visible = bool(ok and length > 1e-9)
+        self._set_visible(path, visible, t)
+        if visible:
+            self._meshcat.SetTransform(
+                path, RigidTransform(_rz(np.arctan2(d[1], d[0])), [a[0], a[1], self._z]), t)
+            self._meshcat.SetProperty(path + "/unit", "scale", [length, 1.0, 1.0], t)
+
+    def _arrow(self, path: str, apex: np.ndarray, force: np.ndarray, t: float) -> None:
+        norm = float(np.hypot(*force)) if np.all(np.isfinite(force)) else 0.0
+        visible = bool(np.all(np.isfinite(apex)) and norm >= FORCE_THRESHOLD)
+        self._set_visible(path, visible, t)
+        if not visible:
+            return
+        direction = np.array([force[0], force[1], 0.0]) / norm
+        self._meshcat.SetTransform(
+            path, RigidTransform(RotationMatrix.MakeFromOneVector(direction, 2),
+                                 [apex[0], apex[1], self._z]), t)
+        shaft = max(norm / NEWTONS_PER_METER - self._head, 1e-6)
+        self._meshcat.SetProperty(path + "/shaft/scaled", "scale", [1.0, 1.0, shaft], t)
+
+    def _publish(self, context) -> None:
+        t = context.get_time()
+        x = self._finger_state.Eval(context)
+        c = self._contacts.Eval(context)
+        q = (x[0:3], x[3:6])
+        tips = [self._fingers[i].tip(q[i])[0] for i in range(2)]
+        self._segment(self._path("lines", "t1t2"), tips[0], tips[1], t)
+        points = []
+        for i in range(2):
+            f, lam, cx, cy, nx, ny = c[i * CONTACT_SIZE: i * CONTACT_SIZE + 6]
+            p = np.array([cx, cy])
+            n = np.array([nx, ny])
+            points.append(p)
+            touching = bool(np.all(np.isfinite(p)) and f > 0)
+            path = self._path("contact_points", f"c{i + 1}")
+            self._set_visible(path, touching, t)
+            if touching:
+                self._meshcat.SetTransform(path, RigidTransform([p[0], p[1], self._z]), t)
+            # Force on the object from tip i: f along the inward normal n, λ along R(90°) n.
+            force = f * n + lam * np.array([-n[1], n[0]]) if touching else np.zeros(2)
+            self._arrow(self._path("contact_forces", f"tip{i + 1}"), p, force, t)
+        both = all(np.all(np.isfinite(p)) for p in points) and \
+            all(c[i * CONTACT_SIZE] > 0 for i in range(2))
+        if both:
+            self._segment(self._path("lines", "c1c2"), points[0], points[1], t)
+        else:
+            self._set_visible(self._path("lines", "c1c2"), False, t)
+        if self._draw_bodies:
+            self._publish_bodies(t, q, self._object_state.Eval(context))
+
+    def _publish_bodies(self, t: float, q, xo: np.ndarray) -> None:
+        m = self._meshcat
+        for i in range(2):
+            joints = self._fingers[i].joint_positions(q[i])
+            theta = np.pi / 2 + np.cumsum(q[i])
+            for j in range(3):
+                mid = (joints[j] + joints[j + 1]) / 2
+                m.SetTransform(self._path("bodies", f"finger{i + 1}", f"link{j + 1}"),
+                               RigidTransform(_rz(theta[j]), [mid[0], mid[1], 0.0]), t)
+            m.SetTransform(self._path("bodies", f"finger{i + 1}", "tip"),
+                           RigidTransform([joints[3][0], joints[3][1], 0.0]), t)
+        m.SetTransform(self._path("bodies", "object"),
+                       RigidTransform(_rz(xo[2]), [xo[0], xo[1], 0.0]), t)
+
+
+def prism_mesh(polygon: np.ndarray, thickness: float) -> tuple[np.ndarray, np.ndarray]:
+    """(vertices (n, 3), triangles (m, 3)) of a convex CCW polygon extruded ±thickness/2 in z
+    (the solid drake_pinch.models.object_mesh_obj writes as OBJ)."""
+    P = np.asarray(polygon, dtype=float)
+    n, h = len(P), thickness / 2
+    V = np.vstack([np.c_[P, np.full(n, -h)], np.c_[P, np.full(n, h)]])
+    faces = []
+    for k in range(1, n - 1):
+        faces.append([0, k + 1, k])  # bottom, facing -z
+        faces.append([n, n + k, n + k + 1])  # top, facing +z
+    for i in range(n):
+        k = (i + 1) % n
+        faces += [[i, k, n + k], [i, n + k, n + i]]
+    return V, np.asarray(faces, dtype=np.int32)
+
+
+@dataclass
+class Visualization:
+    """What add_visualization added; keeps what recording and the view need.
+
+    Attributes:
+        meshcat: the Meshcat.
+        scene: the PinchScene (lines, contacts and, without a SceneGraph, the bodies).
+        illustration, proximity: MeshcatVisualizers (hydroelastic backend), else None.
+        contact_forces: Drake's ContactVisualizer (hydroelastic backend), else None.
+    """
+
+    meshcat: Meshcat
+    scene: PinchScene
+    illustration: MeshcatVisualizer | None = None
+    proximity: MeshcatVisualizer | None = None
+    contact_forces: object = None
+    contact_forces_prefix: str = "contact_forces"
+
+    def start_recording(self) -> None:
+        """Records every visualizer's publishes from now on (one Meshcat recording, FPS)."""
+        self.meshcat.DeleteRecording()
+        self.meshcat.StartRecording(frames_per_second=FPS,
+                                    set_visualizations_while_recording=True)
+
+    def publish_recording(self) -> None:
+        """Stops recording and sends the animation to Meshcat (a play slider in the browser)."""
+        self.meshcat.StopRecording()
+        self.meshcat.PublishRecording()
+
+    def static_html(self) -> str:
+        """Standalone HTML of the scene and its recording (publish_recording first)."""
+        return self.meshcat.StaticHtml()
+
+    def write_html(self, path) -> Path:
+        """publish_recording + static_html to `path`; returns the path."""
+        self.publish_recording()
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(self.static_html(), encoding="utf-8")
+        return path
+
+
+def add_visualization(builder, handles: PlantHandles, scenario: Scenario,
+                      meshcat: Meshcat) -> Visualization:
+    """Adds the Meshcat visualizers for this backend to `builder` (see the module docstring).
+
+    Returns:
+        the Visualization (sim.build_diagram stores it as PinchDiagram.visualization).
+    """
+    s = scenario
+    vis = Visualization(meshcat=meshcat, scene=None)
+    sg = handles.scene_graph
+    if sg is not None:
+        vis.illustration = MeshcatVisualizer.AddToBuilder(
+            builder, sg, meshcat, MeshcatVisualizerParams(
+                role=Role.kIllustration, prefix="visualizer", publish_period=1.0 / FPS))
+        vis.proximity = MeshcatVisualizer.AddToBuilder(
+            builder, sg, meshcat, MeshcatVisualizerParams(
+                role=Role.kProximity, prefix="proximity", publish_period=1.0 / FPS,
+                visible_by_default=False))
+        if handles.plant is not None:
+            from pydrake.multibody.meshcat import ContactVisualizer, ContactVisualizerParams
+
+            vis.contact_forces = ContactVisualizer.AddToBuilder(
+                builder, handles.plant, meshcat, ContactVisualizerParams(
+                    publish_period=1.0 / FPS, prefix=vis.contact_forces_prefix,
+                    newtons_per_meter=NEWTONS_PER_METER, newton_meters_per_meter=0.4,
+                    radius=4e-4, force_threshold=FORCE_THRESHOLD, moment_threshold=1e-4))
+    scene = builder.AddSystem(PinchScene(meshcat, s, draw_bodies=sg is None))
+    scene.set_name("pinch_scene")
+    builder.Connect(handles.finger_state, scene.GetInputPort("finger_state"))
+    builder.Connect(handles.object_state, scene.GetInputPort("object_state"))
+    builder.Connect(handles.contacts, scene.GetInputPort("contacts"))
+    vis.scene = scene
+    set_camera(meshcat, s)
+    return vis
+
+
+__all__ = ["start_meshcat", "add_visualization", "Visualization", "PinchScene", "prism_mesh",
+           "set_camera"]
