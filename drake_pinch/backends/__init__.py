@@ -31,9 +31,10 @@ class PlantHandles:
         implicit_damping: True when the plant integrates the controller's -k_v q̇ itself (then
             the controller's `torque_without_damping` output feeds `torque_input`).
         finger_state, object_state, contacts: output ports, layout above.
-        static_normal_forces: (q (6), x_o (3)) -> (F1, F2), each tip's normal force at rest
-            in that pose, as this backend's contact model gives it (used by the initial-state
-            solver to hit the requested initial force).
+        static_normal_forces: (root diagram context, q (6), x_o (3)) -> (F1, F2), each tip's
+            normal force at rest in that pose, as this backend's contact model gives it (used by
+            the initial-state solver to hit the requested initial force); it may leave that
+            pose set in the context.
         set_state: (root diagram context, q (6), v (6), x_o (3), v_o (3)) -> None.
         extra: backend-specific output ports to log, by name (e.g. "energy").
         plant, scene_graph: the MultibodyPlant and SceneGraph, where the backend has them.

@@ -68,6 +68,7 @@ INTEGRATOR = "radau3"
 BAUMGARTE = 50.0
 
 _INF = math.inf
+_NAN_QUERY = (math.nan,) * 5 + (_INF,)
 
 
 class _FastProfile:
@@ -95,7 +96,7 @@ class _FastProfile:
         boundary's radius of curvature (inf on a straight edge, 0 at a vertex). The nearest
         point of an inside point of a convex profile is never a vertex."""
         best = _INF
-        out = None
+        out = _NAN_QUERY  # p is not finite (an integrator's diverging trial step)
         for ax, ay, ex, ey, inv, nx, ny in self.lines:
             s = ((px - ax) * ex + (py - ay) * ey) * inv
             if s <= 0.0 or s >= 1.0:
