@@ -125,6 +125,20 @@ def initial_state(pd: PinchDiagram, context, s: Scenario) -> InitialState:
     return init
 
 
+def make_simulator(pd: PinchDiagram, s: Scenario, realtime_rate: float = 0.0):
+    """A Simulator of the diagram, started in the scenario's initial state, with the backend's
+    integrator. Returns (simulator, its context, the InitialState)."""
+    simulator = Simulator(pd.diagram)
+    context = simulator.get_mutable_context()
+    init = initial_state(pd, context, s)
+    if s.simulation.backend == "rolling":
+        from .backends.rolling import configure_simulator
+
+        configure_simulator(simulator, s)
+    simulator.set_target_realtime_rate(realtime_rate)
+    return simulator, context, init
+
+
 class _Monitor:
     """Stops a run on NaN or on a lost contact, and reports progress."""
 
@@ -192,14 +206,7 @@ def simulate(scenario: Scenario, meshcat=None, progress: bool | None = None,
 
         meshcat = start_meshcat()
     pd = build_diagram(s, meshcat=meshcat)
-    simulator = Simulator(pd.diagram)
-    context = simulator.get_mutable_context()
-    init = initial_state(pd, context, s)
-    if s.simulation.backend == "rolling":
-        from .backends.rolling import configure_simulator
-
-        configure_simulator(simulator, s)
-    simulator.set_target_realtime_rate(realtime_rate)
+    simulator, context, init = make_simulator(pd, s, realtime_rate)
     monitor = _Monitor(pd, s, progress)
     simulator.set_monitor(monitor)
     if html is not None:

@@ -108,7 +108,7 @@ def run_view(scenario: Scenario, meshcat, max_time: float | None = None,
         keep_controls: leave the sliders and buttons in Meshcat when the view ends.
         log: where status lines go (None: nowhere).
     """
-    from .sim import build_diagram, initial_state
+    from .sim import build_diagram, make_simulator
 
     s = scenario
 
@@ -122,14 +122,7 @@ def run_view(scenario: Scenario, meshcat, max_time: float | None = None,
             s, meshcat=meshcat, log=False,
             gamma_source=SliderSource(meshcat, GAMMA_SLIDER, np.pi / 180.0),
             fd_source=SliderSource(meshcat, FD_SLIDER))
-        simulator = Simulator(pd.diagram)
-        context = simulator.get_mutable_context()
-        init = initial_state(pd, context, s)
-        if s.simulation.backend == "rolling":
-            from .backends.rolling import configure_simulator
-
-            configure_simulator(simulator, s)
-        simulator.set_target_realtime_rate(realtime_rate)
+        simulator, context, init = make_simulator(pd, s, realtime_rate)
 
         def reset() -> None:
             context.SetTime(0.0)
