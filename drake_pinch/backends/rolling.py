@@ -15,7 +15,8 @@ curvature there (straight edge, arc, or a vertex, treated as an arc of radius 0)
 
 Sign convention (DESIGN.md, "The paper's model"): with a counter-clockwise θ_o the θ_o entries of
 (5) and (10) are the opposite of the printed ones:
-    A_i3 = [-t_iᵀ, -t_iᵀ p̂_oci] = [-t_iᵀ, -n_iᵀ p_oci],  D_i3 = [-n_iᵀ, -n_iᵀ p̂_oci] = [-n_iᵀ, t_iᵀ p_oci].
+    A_i3 = [-t_iᵀ, -t_iᵀ p̂_oci] = [-t_iᵀ, -n_iᵀ p_oci],
+    D_i3 = [-n_iᵀ, -n_iᵀ p̂_oci] = [-n_iᵀ, t_iᵀ p_oci].
 The force on the object from tip i is n_i f_i + t_i λ_i. The law (7) is used as printed (f_i is
 not clamped at 0), so the Lyapunov balance (32)-(33), V(t) + ∫W dt = V(0) for a constant γ_s, holds
 exactly; it is the "energy" output below. A tip whose centre leaves the object's r-neighbourhood
@@ -62,21 +63,35 @@ ENERGY_FIELDS = ("V", "W", "W_integral", "residual", "V_plus_W_integral", "kinet
                  "orientation", "tips")
 ENERGY_SIZE = len(ENERGY_FIELDS)
 
-#: Integration scheme set by configure_simulator (measured fastest at accuracy 1e-8, see report).
-INTEGRATOR = "radau3"
+#: Integration schemes set by configure_simulator. Measured on the default scenario (5 s, both
+#: objects): at accuracy 1e-6..1e-8 bogacki_shampine3 is the fastest (the step is bounded by the
+#: stiff joint damping, k_v/λmin(M) ≈ 3·10³ 1/s, more than by accuracy, and it costs three
+#: derivatives a step); at 1e-10 runge_kutta5 is (fewer steps). The implicit schemes (radau3,
+#: implicit_euler, velocity_implicit_euler) need 5-400× more derivatives at these accuracies.
+INTEGRATOR = "bogacki_shampine3"
+INTEGRATOR_TIGHT = "runge_kutta5"  # for accuracy < TIGHT_ACCURACY
+TIGHT_ACCURACY = 1e-9
+#: Largest step (s); the stiff modes keep the actual step below ~1 ms anyway.
+MAX_STEP = 0.01
+#: Smallest step (s) before a run counts as diverged (measured smallest: 5.5·10⁻⁶ s, the first).
+MIN_STEP = 1e-10
 #: Baumgarte rate κ (1/s) of the velocity-level rolling constraint, d/dt(Aᵀẋ) = -κ Aᵀẋ.
 BAUMGARTE = 50.0
 
 _INF = math.inf
 _NAN_QUERY = (math.nan,) * 5 + (_INF,)
+_FINGER_STATE = np.r_[0:6, 9:15]
+_OBJECT_STATE = np.r_[6:9, 15:18]
 
 
 class _FastProfile:
-    """Nearest-point queries on a profile with plain floats (Profile.query costs ~50 µs)."""
+    """Nearest-point queries on a convex profile with plain floats (Profile.query takes
+    ~50 µs; it also returns the edge normal, and a wrong sign, for an outside point whose
+    nearest boundary point is a vertex)."""
 
     def __init__(self, profile):
-        self.lines = []  # (ax, ay, ex, ey, 1/|e|²)
-        self.arcs = []  # (cx, cy, R, a0, a1)
+        self.lines = []  # (ax, ay, ex, ey, 1/|e|², outward nx, ny): from a to a + e
+        self.arcs = []  # (cx, cy, R, a0, a1), counter-clockwise from a0 to a1
         for e in profile.edges:
             if isinstance(e, Line):
                 ax, ay = float(e.p0[0]), float(e.p0[1])
@@ -150,8 +165,10 @@ def _chain_coefficients(masses, lengths, inertias):
 def _finger(q, v, bx, L, mu):
     """Kinematics and dynamics of one finger with plain floats.
 
-    Returns (px, py, Jv (2 rows of 3), vx, vy, bias_x, bias_y, Minv (3×3 list), Cqd (3)):
-    tip centre, J_v, tip velocity, J̇_v q̇, M(q)⁻¹ and C(q, q̇)q̇.
+    Returns (px, py, Jx, Jy, vx, vy, bias_x, bias_y, Minv, Cqd, M): the tip centre, the rows
+    of J_v (3 each), the tip velocity, J̇_v q̇, M(q)⁻¹ (3×3), C(q, q̇)q̇ (3) and M(q) (3×3).
+    Closed form in absolute link angles θ_j (L = ½ Σ μ_ab cos(θa - θb) θ̇a θ̇b); checked
+    against MultibodyPlant CalcMassMatrix/CalcBiasTerm (agreement to round-off).
     """
     L1, L2, L3 = L
     t1 = 0.5 * math.pi + q[0]
@@ -249,25 +266,34 @@ class RollingPinchPlant(LeafSystem):
         self._torque = self.DeclareVectorInputPort("torque", 6)
         self._gamma = self.DeclareVectorInputPort("gamma_s", 1)
         self._fd = self.DeclareVectorInputPort("f_d", 1)
-        state = {self.xc_ticket()}
+        # Time is a prerequisite of the state outputs although they do not use it: Drake's
+        # error-controlled integrators restore xc after a rejected step through a live
+        # reference (no out-of-date notice), together with a time change that does notify.
+        # Without the time ticket, finger_state would stay at the rejected trial state and
+        # the controller would be evaluated on it (measured with runge_kutta5: NaN blow-up).
+        state = {self.time_ticket(), self.xc_ticket()}
         self.DeclareVectorOutputPort("finger_state", 12, self._calc_finger_state,
                                      prerequisites_of_calc=state)
         self.DeclareVectorOutputPort("object_state", 6, self._calc_object_state,
                                      prerequisites_of_calc=state)
         self.DeclareVectorOutputPort(
             "contacts", 2 * CONTACT_SIZE, self._calc_contacts,
-            prerequisites_of_calc={self.xc_ticket(),
-                                   self.input_port_ticket(self._torque.get_index())})
+            prerequisites_of_calc=state | {
+                self.input_port_ticket(self._torque.get_index())})
         self.DeclareVectorOutputPort(
             "energy", ENERGY_SIZE, self._calc_energy,
-            prerequisites_of_calc={self.xc_ticket(), self.time_ticket(),
-                                   self.input_port_ticket(self._gamma.get_index()),
+            prerequisites_of_calc=state | {self.input_port_ticket(self._gamma.get_index()),
                                    self.input_port_ticket(self._fd.get_index())})
 
     # ------------------------------------------------------------------------------------------
     # The model.
     def _contact(self, fk, xo, yo, co, so, vox, voy, wo):
-        """Geometry and constraint rows of one tip; None when it does not touch."""
+        """Geometry and constraint rows of one tip; None when it does not touch.
+
+        Returns (A_ii, A_i3, D_ii, D_i3, Δx, Δẋ, Ȧ_iẋ, A_iẋ, cx, cy, nx, ny): the rows of
+        the rolling constraint (4)-(5) and of Δẋ (10) (3 + 3 each), the deformation and its
+        rate, the constraint's bias and residual, the contact point and the inward normal.
+        """
         px, py, Jx, Jy, vx, vy, bx, by = fk[:8]
         # Tip centre in the object frame.
         dx, dy = px - xo, py - yo
@@ -312,87 +338,97 @@ class RollingPinchPlant(LeafSystem):
         return Af, Ao, Df, Do, Dx, Dxd, Adot, Av, cx, cy, nx, ny
 
     def _evaluate(self, x, u, want_accel=True):
-        """Everything the ports need, from the state x (19) and torques u (6)."""
-        q1, q2 = x[0:3], x[3:6]
+        """Everything the ports need, from the state x (19 floats) and torques u (6).
+
+        Returns a dict: fks (per finger, _finger's tuple + φ̇), contacts (per tip, _contact's
+        tuple or None), forces (f_i), and with want_accel also accel (ẍ, 9) and lambda (λ_i).
+        """
         xo, yo, th = x[6], x[7], x[8]
-        v1, v2 = x[9:12], x[12:15]
         vox, voy, wo = x[15], x[16], x[17]
         co, so = math.cos(th), math.sin(th)
-        fks = []
-        for q, v, bx in ((q1, v1, self.bases[0]), (q2, v2, self.bases[1])):
-            fk = _finger(q, v, bx, self.L, self.mu)
-            fks.append(fk + (v[0] + v[1] + v[2],))
-        contacts = [self._contact(fk, xo, yo, co, so, vox, voy, wo) for fk in fks]
-        forces = []
-        for c in contacts:
-            forces.append(0.0 if c is None else self.k * c[4] ** 2 + self.xi * c[5])
-        out = dict(fks=fks, contacts=contacts, forces=forces)
+        fk1 = _finger(x[0:3], x[9:12], self.bases[0], self.L, self.mu)
+        fk1 += (x[9] + x[10] + x[11],)
+        fk2 = _finger(x[3:6], x[12:15], self.bases[1], self.L, self.mu)
+        fk2 += (x[12] + x[13] + x[14],)
+        c1 = self._contact(fk1, xo, yo, co, so, vox, voy, wo)
+        c2 = self._contact(fk2, xo, yo, co, so, vox, voy, wo)
+        k, xi = self.k, self.xi
+        f1 = 0.0 if c1 is None else k * c1[4] * c1[4] + xi * c1[5]
+        f2 = 0.0 if c2 is None else k * c2[4] * c2[4] + xi * c2[5]
+        out = {"fks": (fk1, fk2), "contacts": (c1, c2), "forces": (f1, f2)}
         if not want_accel:
             return out
-        # Unconstrained part: h = [u - C q̇; 0] - Σ D_iᵀ f_i; y = M_s⁻¹ h.
-        mo, Io = self.m_o, self.I_o
-        hf = []
-        ho = [0.0, 0.0, 0.0]
-        for i, (fk, c, f) in enumerate(zip(fks, contacts, forces)):
-            Cqd = fk[9]
-            h = [u[3 * i + j] - Cqd[j] for j in range(3)]
+        inv_m, inv_I = 1.0 / self.m_o, 1.0 / self.I_o
+        kappa = self.kappa
+        # Unconstrained accelerations y = M_s⁻¹ ([u - C q̇; 0] - Σ D_iᵀ f_i), the columns
+        # Y_i = M_i⁻¹ A_iiᵀ, and the rows (a_i M_s⁻¹ a_jᵀ) λ = a_i y + Ȧ_i ẋ + κ A_i ẋ.
+        hox = hoy = hot = 0.0
+        blocks = []
+        for fk, c, f, u0, u1, u2 in ((fk1, c1, f1, u[0], u[1], u[2]),
+                                     (fk2, c2, f2, u[3], u[4], u[5])):
+            Mi, Cq = fk[8], fk[9]
+            h0, h1, h2 = u0 - Cq[0], u1 - Cq[1], u2 - Cq[2]
             if c is not None:
                 Df, Do = c[2], c[3]
-                for j in range(3):
-                    h[j] -= Df[j] * f
-                    ho[j] -= Do[j] * f
-            hf.append(h)
-        inv_o = (1.0 / mo, 1.0 / mo, 1.0 / Io)
-        yf = [_mv(fk[8], h) for fk, h in zip(fks, hf)]
-        yo_ = [ho[j] * inv_o[j] for j in range(3)]
-        # Constraint rows: (a_i M⁻¹ a_jᵀ) λ = a_i y + Ȧ_i ẋ + κ A_i ẋ.
-        active = [i for i in range(2) if contacts[i] is not None]
-        Yf = {}
-        rhs = {}
-        for i in active:
-            c = contacts[i]
+                h0 -= Df[0] * f
+                h1 -= Df[1] * f
+                h2 -= Df[2] * f
+                hox -= Do[0] * f
+                hoy -= Do[1] * f
+                hot -= Do[2] * f
+            r0, r1, r2 = Mi
+            y = (r0[0] * h0 + r0[1] * h1 + r0[2] * h2,
+                 r1[0] * h0 + r1[1] * h1 + r1[2] * h2,
+                 r2[0] * h0 + r2[1] * h1 + r2[2] * h2)
+            if c is None:
+                blocks.append((y, None))
+                continue
+            a0, a1, a2 = c[0]
+            Y = (r0[0] * a0 + r0[1] * a1 + r0[2] * a2,
+                 r1[0] * a0 + r1[1] * a1 + r1[2] * a2,
+                 r2[0] * a0 + r2[1] * a1 + r2[2] * a2)
+            blocks.append((y, Y))
+        yox, yoy, yot = hox * inv_m, hoy * inv_m, hot * inv_I
+        g = [1.0, 1.0]
+        rhs = [0.0, 0.0]
+        for i, c in enumerate((c1, c2)):
+            if c is None:
+                continue
+            y, Y = blocks[i]
             Af, Ao = c[0], c[1]
-            Yf[i] = _mv(fks[i][8], Af)
-            ay = sum(Af[j] * yf[i][j] for j in range(3)) + sum(Ao[j] * yo_[j] for j in range(3))
-            rhs[i] = ay + c[6] + self.kappa * c[7]
-        lam = [0.0, 0.0]
-        if len(active) == 2:
-            A1f, A1o = contacts[0][0], contacts[0][1]
-            A2f, A2o = contacts[1][0], contacts[1][1]
-            g11 = (sum(A1f[j] * Yf[0][j] for j in range(3))
-                   + sum(A1o[j] * A1o[j] * inv_o[j] for j in range(3)))
-            g22 = (sum(A2f[j] * Yf[1][j] for j in range(3))
-                   + sum(A2o[j] * A2o[j] * inv_o[j] for j in range(3)))
-            g12 = sum(A1o[j] * A2o[j] * inv_o[j] for j in range(3))
-            det = g11 * g22 - g12 * g12
-            lam[0] = (g22 * rhs[0] - g12 * rhs[1]) / det
-            lam[1] = (g11 * rhs[1] - g12 * rhs[0]) / det
-        elif len(active) == 1:
-            i = active[0]
-            Af, Ao = contacts[i][0], contacts[i][1]
-            g = (sum(Af[j] * Yf[i][j] for j in range(3))
-                 + sum(Ao[j] * Ao[j] * inv_o[j] for j in range(3)))
-            lam[i] = rhs[i] / g
+            g[i] = (Af[0] * Y[0] + Af[1] * Y[1] + Af[2] * Y[2]
+                    + (Ao[0] * Ao[0] + Ao[1] * Ao[1]) * inv_m + Ao[2] * Ao[2] * inv_I)
+            rhs[i] = (Af[0] * y[0] + Af[1] * y[1] + Af[2] * y[2]
+                      + Ao[0] * yox + Ao[1] * yoy + Ao[2] * yot + c[6] + kappa * c[7])
+        if c1 is not None and c2 is not None:
+            A1, A2 = c1[1], c2[1]
+            g12 = (A1[0] * A2[0] + A1[1] * A2[1]) * inv_m + A1[2] * A2[2] * inv_I
+        else:
+            g12 = 0.0
+        det = g[0] * g[1] - g12 * g12
+        lam1 = (g[1] * rhs[0] - g12 * rhs[1]) / det
+        lam2 = (g[0] * rhs[1] - g12 * rhs[0]) / det
         acc = []
-        ao = list(yo_)
-        for i in range(2):
-            a = list(yf[i])
-            if i in Yf:
-                for j in range(3):
-                    a[j] -= Yf[i][j] * lam[i]
-                    ao[j] -= contacts[i][1][j] * inv_o[j] * lam[i]
-            acc.extend(a)
-        acc.extend(ao)
+        for (y, Y), lam, c in ((blocks[0], lam1, c1), (blocks[1], lam2, c2)):
+            if c is None:
+                acc.extend(y)
+            else:
+                acc.extend((y[0] - Y[0] * lam, y[1] - Y[1] * lam, y[2] - Y[2] * lam))
+                Ao = c[1]
+                yox -= Ao[0] * inv_m * lam
+                yoy -= Ao[1] * inv_m * lam
+                yot -= Ao[2] * inv_I * lam
+        acc.extend((yox, yoy, yot))
         out["accel"] = acc
-        out["lambda"] = lam
+        out["lambda"] = (lam1, lam2)
         return out
 
     def _W(self, x, ev):
-        v = x[9:15]
-        W = self.k_v * sum(w * w for w in v)
+        W = self.k_v * (x[9] * x[9] + x[10] * x[10] + x[11] * x[11] + x[12] * x[12]
+                        + x[13] * x[13] + x[14] * x[14])
         for c in ev["contacts"]:
             if c is not None:
-                W += self.xi * c[5] ** 2
+                W += self.xi * c[5] * c[5]
         return W
 
     # ------------------------------------------------------------------------------------------
@@ -409,23 +445,32 @@ class RollingPinchPlant(LeafSystem):
 
     def _calc_finger_state(self, context, output: BasicVector):
         x = self._state(context)
-        output.SetFromVector(np.concatenate([x[0:6], x[9:15]]))
+        output.SetFromVector(x[_FINGER_STATE])
 
     def _calc_object_state(self, context, output: BasicVector):
         x = self._state(context)
-        output.SetFromVector(np.concatenate([x[6:9], x[15:18]]))
+        output.SetFromVector(x[_OBJECT_STATE])
 
     def _calc_contacts(self, context, output: BasicVector):
         x = self._state(context).tolist()
         u = self._torque.Eval(context).tolist()
         ev = self._evaluate(x, u)
         out = np.zeros(2 * CONTACT_SIZE)
-        for i, c in enumerate(ev["contacts"]):
-            if c is None:
-                continue
-            out[CONTACT_SIZE * i:CONTACT_SIZE * (i + 1)] = (
-                ev["forces"][i], ev["lambda"][i], c[8], c[9], c[10], c[11], c[4])
+        for i, (c, fk) in enumerate(zip(ev["contacts"], ev["fks"])):
+            if c is None:  # separated: no force; Δx = r - distance < 0, nearest point, normal
+                out[CONTACT_SIZE * i:CONTACT_SIZE * (i + 1)] = (0.0, 0.0) + self._gap(fk, x)
+            else:
+                out[CONTACT_SIZE * i:CONTACT_SIZE * (i + 1)] = (
+                    ev["forces"][i], ev["lambda"][i], c[8], c[9], c[10], c[11], c[4])
         output.SetFromVector(out)
+
+    def _gap(self, fk, x):
+        """(cx, cy, nx, ny, Δx) of a tip that does not touch (Δx = r - distance ≤ 0)."""
+        xo, yo, co, so = x[6], x[7], math.cos(x[8]), math.sin(x[8])
+        dx, dy = fk[0] - xo, fk[1] - yo
+        dist, cxo, cyo, nox, noy, _ = self._geo.query(co * dx + so * dy, -so * dx + co * dy)
+        return (xo + co * cxo - so * cyo, yo + so * cxo + co * cyo,
+                -(co * nox - so * noy), -(so * nox + co * noy), self.r - dist)
 
     def gamma_s(self, context) -> float:
         if self._gamma.HasValue(context):
@@ -472,7 +517,8 @@ class RollingPinchPlant(LeafSystem):
         return tuple(0.0 if c is None else c[4] for c in ev["contacts"])
 
     def static_normal_forces(self, q6, xo3) -> tuple[float, float]:
-        """k Δx_i² per tip at rest in a pose (0 for a tip that does not touch)."""
+        """k Δx_i² per tip at rest in a pose (0 for a tip that does not touch). (The
+        PlantHandles version also takes the root context first, and ignores it.)"""
         d1, d2 = self.deformations(q6, xo3)
         return self.k * d1 * d1, self.k * d2 * d2
 
@@ -527,7 +573,7 @@ def add_rolling_backend(builder: DiagramBuilder, scenario: Scenario) -> PlantHan
         finger_state=plant.GetOutputPort("finger_state"),
         object_state=plant.GetOutputPort("object_state"),
         contacts=plant.GetOutputPort("contacts"),
-        static_normal_forces=plant.static_normal_forces,
+        static_normal_forces=lambda root_context, q6, xo3: plant.static_normal_forces(q6, xo3),
         set_state=plant.set_state,
         extra={
             "energy": plant.GetOutputPort("energy"),
@@ -539,10 +585,17 @@ def add_rolling_backend(builder: DiagramBuilder, scenario: Scenario) -> PlantHan
 
 
 def configure_simulator(simulator, scenario: Scenario):
-    """Sets the integrator measured fastest for this backend and scenario.simulation.accuracy.
+    """Sets the integrator measured fastest for this backend at scenario.simulation.accuracy
+    (error-controlled; see INTEGRATOR) and that accuracy. Call it before Initialize().
 
     Returns the integrator.
     """
-    integrator = ResetIntegratorFromFlags(simulator, INTEGRATOR, 0.1)
-    integrator.set_target_accuracy(scenario.simulation.accuracy)
+    accuracy = scenario.simulation.accuracy
+    scheme = INTEGRATOR if accuracy >= TIGHT_ACCURACY else INTEGRATOR_TIGHT
+    integrator = ResetIntegratorFromFlags(simulator, scheme, MAX_STEP)
+    integrator.set_target_accuracy(accuracy)
+    # A diverging run (an unstable model or scenario) then stops with an error instead of
+    # crawling at ever smaller steps; correct runs take no step below ~5·10⁻⁶ s.
+    integrator.set_requested_minimum_step_size(MIN_STEP)
+    integrator.set_throw_on_minimum_step_size_violation(True)
     return integrator
