@@ -163,6 +163,9 @@ def write_all(out: Path, todo) -> None:
                 live = np.all(ser.f > 0, axis=1)
                 a.plot(ser.t[live], deg(ser.alpha[live]), STYLE[b], lw=1,
                        label=f"$\\gamma_s$={g:g}° ({b})")
+            lo, hi = a.get_ylim()
+            if hi - lo < 0.1:  # α ≡ 0 (two contacts on one circle): show round-off as zero
+                a.set_ylim(-1, 1)
             a.set_title(f"Fig. 4: $\\alpha$, {shape}", fontsize=10)
             a.set_xlabel("time [s]")
             a.set_ylabel(r"$\alpha$ [deg]")

@@ -25,7 +25,9 @@ from pathlib import Path
 
 OBJECTS = ("parallel", "trapezoid", "halfdisk", "disk")
 GAMMAS = (0.0, 45.0, 90.0)
-DURATION = {"hydroelastic": 5.0, "rolling": 10.0}
+# Rolling: the paper's model settles in 11-15 s from the default ±4 mm contact offsets (its
+# rolling radius r - Δx is ~1 mm); the hydroelastic tips settle within ~2 s.
+DURATION = {"hydroelastic": 5.0, "rolling": 20.0}
 
 
 @dataclass(frozen=True)

@@ -148,9 +148,16 @@ class _Monitor:
         self.gap_since = None
         self.t_wall0 = time.perf_counter()
         self.last_print = -1.0
+        # The contact check runs once per log period, not at every integrator step: on the
+        # continuous backend, evaluating the contacts costs a full dynamics evaluation.
+        self.period = s.simulation.log_period
+        self.next_check = 0.0
 
     def __call__(self, root_context):
         t = root_context.get_time()
+        if t < self.next_check:
+            return EventStatus.Succeeded()
+        self.next_check = t + self.period
         h = self.pd.handles
         x = h.finger_state.Eval(h.finger_state.get_system().GetMyContextFromRoot(root_context))
         xo = h.object_state.Eval(h.object_state.get_system().GetMyContextFromRoot(root_context))

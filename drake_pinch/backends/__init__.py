@@ -45,7 +45,7 @@ class PlantHandles:
     finger_state: object
     object_state: object
     contacts: object
-    static_normal_forces: Callable[[np.ndarray, np.ndarray], tuple[float, float]]
+    static_normal_forces: Callable[[object, np.ndarray, np.ndarray], tuple[float, float]]
     set_state: Callable
     extra: dict = field(default_factory=dict)
     plant: object = None
