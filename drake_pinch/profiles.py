@@ -20,12 +20,14 @@ class Line:
     p0: tuple[float, float]
     p1: tuple[float, float]
 
-    def closest(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    def closest(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, float, bool]:
+        """(nearest point, outward normal, curvature, whether the point is an end point)."""
         a, b = np.asarray(self.p0), np.asarray(self.p1)
         e = b - a
-        s = np.clip(np.dot(p - a, e) / np.dot(e, e), 0.0, 1.0)
+        s_raw = np.dot(p - a, e) / np.dot(e, e)
+        s = min(max(s_raw, 0.0), 1.0)
         n = np.array([e[1], -e[0]]) / np.linalg.norm(e)  # outward: right of the direction
-        return a + s * e, n, 0.0
+        return a + s * e, n, 0.0, s != s_raw
 
     def sample(self, n: int) -> np.ndarray:
         t = np.linspace(0.0, 1.0, n, endpoint=False)[:, None]
@@ -53,18 +55,20 @@ class Arc:
     def _point(self, a: float) -> np.ndarray:
         return np.asarray(self.center) + self.radius * np.array([np.cos(a), np.sin(a)])
 
-    def closest(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    def closest(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, float, bool]:
+        """(nearest point, outward normal, curvature, whether the point is an end point)."""
         c = np.asarray(self.center)
         v = p - c
         a = np.arctan2(v[1], v[0])
         # Bring a into [a0, a0 + 2π).
         a = self.a0 + np.mod(a - self.a0, 2 * np.pi)
-        if a > self.a1:  # outside the arc's span: nearest end point
+        end = bool(a > self.a1)
+        if end:  # outside the arc's span: nearest end point
             d0 = np.linalg.norm(p - self._point(self.a0))
             d1 = np.linalg.norm(p - self._point(self.a1))
             a = self.a0 if d0 < d1 else self.a1
         n = np.array([np.cos(a), np.sin(a)])
-        return c + self.radius * n, n, 1.0 / self.radius
+        return c + self.radius * n, n, 1.0 / self.radius, end
 
     def sample(self, n: int) -> np.ndarray:
         a = np.linspace(self.a0, self.a1, n, endpoint=False)
@@ -161,17 +165,17 @@ class Profile:
         p = np.asarray(p, dtype=float)
         best = None
         for i, e in enumerate(self.edges):
-            c, n, k = e.closest(p)
+            c, n, k, end = e.closest(p)
             d = float(np.linalg.norm(p - c))
             if best is None or d < best[0] - 1e-15:
-                best = (d, c, n, k, i)
-        d, c, n, k, i = best
+                best = (d, c, n, k, i, end)
+        d, c, n, k, i, end = best
         v = p - c
-        # Inside points are nearest to a smooth part of the boundary, so the sign is that of v·n.
-        sign = 1.0 if float(v @ n) >= 0 else -1.0
-        if d > 0 and np.dot(v, n) < 0 and sign > 0:
-            sign = -1.0
-        return ContactQuery(sign * d, c, n, k, i)
+        if end and d > 0:
+            # The nearest point is a vertex: p is outside (inside a convex profile the nearest
+            # point lies on a smooth part of an edge), and the normal is the direction to p.
+            return ContactQuery(d, c, v / d, 0.0, i)
+        return ContactQuery(d if float(v @ n) >= 0 else -d, c, n, k, i)
 
     def side_point(self, y: float, side: int) -> np.ndarray:
         """The boundary point at height y on the left (side=-1) or right (side=+1)."""

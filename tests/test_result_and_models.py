@@ -77,3 +77,21 @@ def test_profile_geometry():
     assert np.ptp(bottom[:, 0]) == pytest.approx(0.02)  # the small base is at the bottom
     with pytest.raises(ValueError, match="non-convex or clockwise"):
         profiles.polygon([[0, 0], [0, 1], [1, 0]])
+
+
+def test_profile_signed_distance_against_brute_force():
+    """Sign, distance and normal of Profile.query on random points, vertices included."""
+    from matplotlib.path import Path as MplPath
+
+    rng = np.random.default_rng(3)
+    for pr in (profiles.trapezoid(0.02, 0.05, 15, 10), profiles.half_disk(0.02),
+               profiles.rectangle(0.02, 0.04), profiles.polygon([[0, 0], [0.03, 0.01],
+                                                                  [0.01, 0.03]])):
+        region = MplPath(pr.polygon(4096))
+        for p in rng.uniform(-0.04, 0.04, (1500, 2)):
+            q = pr.query(p)
+            if abs(q.distance) > 1e-6:
+                assert (q.distance < 0) == region.contains_point(p)
+            assert np.linalg.norm(p - q.point) == pytest.approx(abs(q.distance), abs=1e-12)
+            if q.distance > 0:  # outside: p lies along the outward normal from its nearest point
+                np.testing.assert_allclose(q.point + q.distance * q.normal, p, atol=1e-12)

@@ -1,0 +1,26 @@
+"""`drake-pinch reproduce` on the rolling backend (the curved object's cases, which feed
+Figs. 5-16): every figure and both tables are written, from real runs."""
+
+import csv
+
+from drake_pinch.cli import main
+
+
+def test_reproduce_writes_the_figures_and_tables(tmp_path, capsys):
+    out = tmp_path / "repro"
+    code = main(["reproduce", "--backend", "rolling", "--out", str(out), "--jobs", "2",
+                 "--only", "halfdisk-gamma0-rolling", "halfdisk-transition-rolling"])
+    assert code == 0, capsys.readouterr().err
+    for stem in ("fig02_configurations_rolling", "fig03_ellipses_rolling", "fig04_alpha",
+                 "fig05_velocities", "fig06_errors", "fig07_lines", "fig08_grasping_force",
+                 "fig09_angles", "fig10_force_angles", "fig11_deformation",
+                 "fig12_transition_configurations", "fig13_velocities", "fig14_errors",
+                 "fig15_force_angles", "fig16_angles"):
+        assert (out / f"{stem}.png").stat().st_size > 10_000, stem
+    rows = list(csv.DictReader(open(out / "summary.csv")))
+    assert {r["case"] for r in rows} == {"halfdisk-gamma0", "halfdisk-transition"}
+    for r in rows:
+        assert r["status"] == "ok"
+        # The paper's model: contact forces at f_d = 4 N at the end of the 20 s runs.
+        assert abs(float(r["f_c1 [N]"]) - 4.0) < 1e-3
+    assert "| halfdisk-gamma0 | rolling | ok |" in (out / "summary.md").read_text()
