@@ -200,6 +200,8 @@ def main(argv=None) -> int:
         return args.func(args)
     except KeyboardInterrupt:
         return _fail("interrupted", EXIT_RUN_FAILED)
+    except BrokenPipeError:  # output piped into `head` and the like
+        return EXIT_OK
     except Exception as e:  # last resort: one readable line, not a traceback
         if args.debug:
             raise
