@@ -57,6 +57,10 @@ def cmd_run(args) -> int:
     except (ScenarioError, ValueError) as e:
         return _fail(str(e))
     out = Path(args.out) if args.out else Path("runs") / f"{s.name}-{s.simulation.backend}"
+    try:  # before the run, so that a bad --out does not waste it
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        return _fail(f"--out '{out}' cannot be used as an output folder: {e.strerror}")
     print(f"drake-pinch: {s.name} ({s.object.shape}, {s.simulation.backend}), "
           f"{s.simulation.duration:g} s simulated", file=sys.stderr)
     try:
@@ -134,14 +138,17 @@ def cmd_reproduce(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                        help="show Python tracebacks on errors")
     p = argparse.ArgumentParser(
-        prog="drake-pinch",
+        prog="drake-pinch", parents=[common],
         description="Stable pinching with rolling soft tips (Psomopoulou et al., Robotica 2018) "
                     "on Drake.")
-    p.add_argument("--debug", action="store_true", help="show Python tracebacks on errors")
     sub = p.add_subparsers(dest="command", required=True)
 
-    r = sub.add_parser("run", help="simulate one scenario and report the equilibrium")
+    r = sub.add_parser("run", parents=[common],
+                        help="simulate one scenario and report the equilibrium")
     r.add_argument("scenario", help="a preset name (see 'drake-pinch list') or a YAML file")
     r.add_argument("--gamma-deg", type=float, help="constant gamma_s in degrees")
     r.add_argument("--transition", action="store_true",
@@ -157,7 +164,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "a standalone HTML page that plays from disk")
     r.set_defaults(func=cmd_run)
 
-    v = sub.add_parser("view", help="watch and steer a scenario live in Meshcat (localhost)")
+    v = sub.add_parser("view", parents=[common],
+                        help="watch and steer a scenario live in Meshcat (localhost)")
     v.add_argument("scenario", help="a preset name (see 'drake-pinch list') or a YAML file")
     v.add_argument("--backend", choices=("hydroelastic", "rolling"), help="plant backend")
     v.add_argument("--time-step", type=float, help="discrete plant time step in seconds")
@@ -174,7 +182,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "or Ctrl-C)")
     v.set_defaults(func=cmd_view, transition=False, duration=None, no_progress=True)
 
-    rp = sub.add_parser("reproduce", help="run every Section 6 case and draw Figs. 2-16")
+    rp = sub.add_parser("reproduce", parents=[common],
+                        help="run every Section 6 case and draw Figs. 2-16")
     rp.add_argument("--backend", choices=("rolling", "hydroelastic", "both"),
                     default="rolling", help="plant backend(s) (default rolling, the paper's model)")
     rp.add_argument("--out", default="runs/reproduce", help="output folder")
@@ -183,10 +192,12 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--html", action="store_true", help="also write a Meshcat recording per case")
     rp.set_defaults(func=cmd_reproduce)
 
-    ls = sub.add_parser("list", help="list the preset scenarios")
+    ls = sub.add_parser("list", parents=[common],
+                        help="list the preset scenarios")
     ls.set_defaults(func=cmd_list)
 
-    sm = sub.add_parser("summary", help="print the report of a saved run")
+    sm = sub.add_parser("summary", parents=[common],
+                        help="print the report of a saved run")
     sm.add_argument("dir", help="a folder written by 'drake-pinch run'")
     sm.add_argument("--json", action="store_true", help="print summary.json")
     sm.set_defaults(func=cmd_summary)
@@ -203,7 +214,7 @@ def main(argv=None) -> int:
     except BrokenPipeError:  # output piped into `head` and the like
         return EXIT_OK
     except Exception as e:  # last resort: one readable line, not a traceback
-        if args.debug:
+        if getattr(args, "debug", False):
             raise
         first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
         return _fail(f"{type(e).__name__}: {first} (rerun with --debug for the traceback)",

@@ -152,12 +152,17 @@ def settling_time(ser: Series, result: Result) -> float | None:
     flat = s.object.shape == "parallel"
     ang = tol["angle_deg"] if flat else tol["angle_deg_other"]
     par = tol["parallel_deg"] if flat else tol["parallel_deg_other"]
-    ok = (
-        (np.abs(np.degrees(ser.parallelism)) <= par)
-        & np.all(np.abs(ser.f_c - s.controller.f_d) <= tol["force_N"], axis=1)
-        & np.all(np.abs(np.degrees(ser.residual27)) <= ang, axis=1)
-        & (np.max(np.abs(ser.qdot), axis=1) <= tol["speed"])
-    )
+    with np.errstate(invalid="ignore"):
+        ok = (
+            (np.abs(np.degrees(ser.parallelism)) <= par)
+            & np.all(np.abs(ser.f_c - s.controller.f_d) <= tol["force_N"], axis=1)
+            & np.all(np.abs(np.degrees(ser.residual27)) <= ang, axis=1)
+            & np.all(np.abs(np.degrees(wrap(ser.force_angle - ser.phi_f))) <= ang, axis=1)
+            & (np.max(np.abs(ser.qdot), axis=1) <= tol["speed"])
+        )
+        if tol["dx2"] is not None:
+            ok &= np.all(np.abs(ser.dx**2 - s.controller.f_d * np.cos(ser.phi_f)
+                                / s.tips.stiffness) <= tol["dx2"], axis=1)
     if not ok[-1]:
         return None
     bad = np.nonzero(~ok)[0]
@@ -171,12 +176,15 @@ def summarize(result: Result) -> dict:
     sim_t = float(result.t[-1]) if len(result.t) else 0.0
     # Contact results of a discrete plant are sampled: the first sample holds none.
     live = np.all(ser.f > 0, axis=1)
-    fa = np.abs(np.degrees(ser.force_angle[live])) if live.any() else np.array([np.nan])
     after10 = live & (ser.t >= ser.t[0] + 0.01)
-    fa10 = np.abs(np.degrees(ser.force_angle[after10])) if after10.any() else np.array([np.nan])
+    fa = float(np.max(np.abs(np.degrees(ser.force_angle[live])))) if live.any() else None
+    fa10 = float(np.max(np.abs(np.degrees(ser.force_angle[after10])))) if after10.any() \
+        else None
     k = -1
     report = equilibrium_report(result, ser)
-    return {
+    from .result import _finite
+
+    return _finite({
         "scenario": s.name,
         "backend": result.backend,
         "status": result.status,
@@ -186,8 +194,8 @@ def summarize(result: Result) -> dict:
         "wall_time_s": result.wall_time_s,
         "real_time_factor": sim_t / result.wall_time_s if result.wall_time_s > 0 else None,
         "initial_force": result.initial_forces,
-        "max_force_angle_deg": float(np.nanmax(fa)),
-        "max_force_angle_after_10ms_deg": float(np.nanmax(fa10)),
+        "max_force_angle_deg": fa,
+        "max_force_angle_after_10ms_deg": fa10,
         "settling_time": settling_time(ser, result),
         "equilibrium": report,
         "equilibrium_ok": all(v["ok"] for v in report.values()),
@@ -204,23 +212,30 @@ def summarize(result: Result) -> dict:
             "parallelism_deg": float(np.degrees(ser.parallelism[k])),
             "force_angle_deg": np.degrees(ser.force_angle[k]).tolist(),
             "max_joint_speed": float(np.max(np.abs(ser.qdot[k]))),
-            "max_object_speed": float(np.max(np.abs(ser.v_obj[k]))),
+            "max_object_speed": float(np.linalg.norm(ser.v_obj[k, :2])),  # m/s
+            "max_object_angular_speed": float(abs(ser.v_obj[k, 2])),  # rad/s
         },
-    }
+    })
 
 
 def format_report(summary: dict) -> str:
+    def num(v, fmt, unit=""):
+        return "n/a" if v is None else f"{v:{fmt}}{unit}"
+
     lines = [f"Equilibrium at t = {summary['duration']:.3f} s ({summary['backend']}), "
              f"status {summary['status']}:"]
     for name, v in summary["equilibrium"].items():
         lines.append(f"  {'ok  ' if v['ok'] else 'FAIL'} {name:44s} residual "
-                     f"{v['residual']:+.3e} {v['unit']:5s} (tolerance {v['tolerance']:.0e})")
+                     f"{num(v['residual'], '+.3e'):>10s} {v['unit']:5s} "
+                     f"(tolerance {v['tolerance']:.0e})")
     f = summary["final"]
-    lines.append(f"  f_c = {f['contact_force'][0]:.4f}, {f['contact_force'][1]:.4f} N; "
-                 f"dx = {f['deformation'][0] * 1e3:.3f}, {f['deformation'][1] * 1e3:.3f} mm; "
-                 f"alpha = {f['alpha_deg']:.3f} deg; phi0 = {f['phi0_deg']:.3f} deg; "
-                 f"phi2-phi1 = {f['relative_orientation_deg']:.3f} deg")
-    lines.append(f"  max force angle {summary['max_force_angle_deg']:.2f} deg "
-                 f"({summary['max_force_angle_after_10ms_deg']:.2f} deg after 10 ms); "
-                 f"settling time {summary['settling_time']}")
+    fc, dx = f["contact_force"], f["deformation"]
+    lines.append(f"  f_c = {num(fc[0], '.4f')}, {num(fc[1], '.4f')} N; "
+                 f"dx = {num(dx[0] and dx[0] * 1e3, '.3f')}, {num(dx[1] and dx[1] * 1e3, '.3f')}"
+                 f" mm; alpha = {num(f['alpha_deg'], '.3f')} deg; "
+                 f"phi0 = {num(f['phi0_deg'], '.3f')} deg; "
+                 f"phi2-phi1 = {num(f['relative_orientation_deg'], '.3f')} deg")
+    lines.append(f"  max force angle {num(summary['max_force_angle_deg'], '.2f', ' deg')} "
+                 f"({num(summary['max_force_angle_after_10ms_deg'], '.2f', ' deg')} after "
+                 f"10 ms); settling time {num(summary['settling_time'], '.3f', ' s')}")
     return "\n".join(lines)

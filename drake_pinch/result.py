@@ -55,7 +55,8 @@ class Result:
                 "status": self.status, "status_time": self.status_time,
                 "status_message": self.status_message, "wall_time_s": self.wall_time_s,
                 "initial_forces": self.initial_forces})))
-        (out / "summary.json").write_text(json.dumps(self.summary, indent=2) + "\n")
+        (out / "summary.json").write_text(
+            json.dumps(_finite(self.summary), indent=2, allow_nan=False) + "\n")
         return out
 
     @staticmethod
@@ -70,4 +71,19 @@ class Result:
         summary = out / "summary.json"
         if summary.is_file():
             r.summary = json.loads(summary.read_text())
+        else:  # recompute what the time series hold
+            from .metrics import summarize
+
+            r.summary = _finite(summarize(r))
         return r
+
+
+def _finite(obj):
+    """The summary with NaN/inf as None (JSON null), so strict JSON parsers read it."""
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite(v) for v in obj]
+    if isinstance(obj, float) and not np.isfinite(obj):
+        return None
+    return obj

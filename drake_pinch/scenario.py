@@ -229,6 +229,16 @@ def validate(s: Scenario) -> Scenario:
     if o.shape == "polygon":
         if len(o.vertices) < 3:
             raise ScenarioError("object.vertices needs at least 3 [x, y] points for a polygon")
+        for k, v in enumerate(o.vertices):
+            if len(v) != 2:
+                raise ScenarioError(f"object.vertices[{k}] must be [x, y], got {v}")
+    from .profiles import profile_for
+
+    try:
+        profile_for(o)
+    except ValueError as e:
+        field_name = "object.vertices" if o.shape == "polygon" else "object"
+        raise ScenarioError(f"{field_name}: {e}") from None
     c = s.controller
     _positive(c.f_d, "controller.f_d")
     _positive(c.k_v, "controller.k_v")

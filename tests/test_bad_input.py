@@ -32,6 +32,10 @@ def _run(capsys, argv):
     ("simulation: {backend: mujoco}", "simulation.backend 'mujoco' is unknown"),
     ("initial: {object_position: [0.01, 0.3]}", "unreachable start pose for finger 1"),
     ("fingers: {lengths: [0.04, 0.03]}", "fingers.lengths must have 3 entries"),
+    ("object: {shape: polygon, vertices: [[0, 0], [0, 0.02], [0.02, 0]]}",
+     "object.vertices: vertex 1 makes the polygon non-convex or clockwise"),
+    ("object: {shape: polygon, vertices: [[0, 0, 1], [0.02, 0], [0, 0.02]]}",
+     "object.vertices[0] must be [x, y]"),
 ])
 def test_bad_scenario_files(tmp_path, capsys, yaml_text, expected):
     path = tmp_path / "bad.yaml"
@@ -74,7 +78,10 @@ def test_lost_grasp_stops_with_status_and_keeps_the_data(tmp_path, capsys):
                               "--no-progress"])
     assert code == 3
     assert "lost contact" in err and "Traceback" not in err
-    summary = json.loads((out / "summary.json").read_text())
+    def no_nan(token):
+        raise AssertionError(f"summary.json holds {token}: not strict JSON")
+
+    summary = json.loads((out / "summary.json").read_text(), parse_constant=no_nan)
     assert summary["status"] == "grasp_lost"
     assert 0 < summary["status_time"] < 3.0
     r = Result.load(out)
@@ -82,6 +89,25 @@ def test_lost_grasp_stops_with_status_and_keeps_the_data(tmp_path, capsys):
     assert r.t[-1] >= summary["status_time"]
     assert len(r.t) > 10 and np.all(np.isfinite(r.finger_state))
     assert (out / "quicklook.png").stat().st_size > 10_000
+
+
+def test_short_transition_run_and_summary_of_a_folder_without_summary_json(tmp_path, capsys):
+    """A run that ends before the transition's t0 = 2 s; `summary` recomputes a lost json."""
+    out = tmp_path / "short"
+    code, err = _run(capsys, ["run", "paper-parallel", "--transition", "--duration", "0.05",
+                              "--out", str(out), "--no-progress"])
+    assert code == 0, err
+    r = Result.load(out)
+    np.testing.assert_allclose(r.gamma, np.pi / 2)
+    (out / "summary.json").unlink()
+    assert main(["summary", str(out), "--json"]) == 0
+    printed = json.loads(capsys.readouterr().out)
+    assert printed["status"] == "ok" and printed["duration"] == pytest.approx(r.t[-1])
+
+
+def test_debug_flag_after_the_subcommand(tmp_path, capsys):
+    code, err = _run(capsys, ["run", "no-such-preset", "--debug"])
+    assert code == 2 and "neither a preset" in err
 
 
 def test_no_traceback_from_the_installed_command(tmp_path):
