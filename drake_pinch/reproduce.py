@@ -141,14 +141,12 @@ def _load(out: Path, case: Case):
 
 
 def write_tables(out: Path, todo: list[Case]) -> None:
-    from .metrics import series
-
     rows = []
     for c in todo:
         r = _load(out, c)
         if r is None:
             continue
-        sm, ser = r.summary, series(r)
+        sm = r.summary
         f = sm["final"]
         eq = sm["equilibrium"]
         res27 = [v["residual"] for k, v in eq.items() if "(27)" in k]
@@ -167,7 +165,6 @@ def write_tables(out: Path, todo: list[Case]) -> None:
             "equilibrium ok": sm["equilibrium_ok"],
             "RTF": sm["real_time_factor"],
         })
-        del ser
     if not rows:
         return
     keys = list(rows[0])
