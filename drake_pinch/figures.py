@@ -76,7 +76,7 @@ def _grid(out, results, backend, stem, title, ellipses=False):
             if ellipses:
                 axes_len, V = internal_force_ellipse(r, -1)
                 mid = series(r).p_t[-1].mean(axis=0) * 1e3
-                scale = 0.3  # mm per (N / N m)
+                scale = 0.5  # mm per (N / N m): semi-axes are 8-32 N/(N m) here
                 ang = np.degrees(np.arctan2(V[1, 0], V[0, 0]))
                 ax.add_patch(Ellipse(mid, 2 * scale * axes_len[0], 2 * scale * axes_len[1],
                                      angle=ang, color="tab:red", alpha=0.4))
@@ -148,7 +148,8 @@ def write_all(out: Path, todo) -> None:
         _grid(out, results, b, "fig02_configurations",
               "Fig. 2: initial (grey) and equilibrium (black) configurations")
         _grid(out, results, b, "fig03_ellipses",
-              "Fig. 3: internal force manipulability ellipses at equilibrium")
+              "Fig. 3: internal force manipulability ellipses at equilibrium "
+              "(0.5 mm per N/(N m))", ellipses=True)
     # Fig. 4: α for every case.
     shapes = [s for s in ("parallel", "trapezoid", "halfdisk", "disk")
               if any(k[0] == s for k in results)]
