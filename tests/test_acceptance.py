@@ -60,3 +60,26 @@ def test_halfdisk_transition_keeps_the_grasp(case):
     ser = _check(r, angle_tol_deg=1.0, parallel_tol_deg=0.5)
     assert np.all(ser.dx[1:] > 0.5e-3)
     assert np.isfinite(r.summary["max_force_angle_deg"])
+
+
+def test_user_polygon_object(tmp_path):
+    """A convex polygon given in YAML runs through the same pipeline (generated SDFormat and
+    prism mesh): its vertical faces are held like the parallel object's."""
+    from drake_pinch.scenario import load_scenario
+    from drake_pinch.sim import simulate
+
+    path = tmp_path / "hexagon.yaml"
+    path.write_text(
+        "name: hexagon\n"
+        "object:\n  shape: polygon\n  mass: 0.03\n"
+        "  vertices: [[0.0, -0.02], [0.012, -0.012], [0.012, 0.012], [0.0, 0.02],\n"
+        "             [-0.012, 0.012], [-0.012, -0.012]]\n"
+        "controller: {gamma: {kind: constant, gamma_deg: 45}}\n"
+        "simulation: {duration: 3.0, progress: false}\n")
+    r = simulate(load_scenario(path))
+    assert r.status == "ok", r.status_message
+    ser = series(r)
+    np.testing.assert_array_less(np.abs(ser.f_c[-1] - 4.0), 0.02)
+    assert abs(np.degrees(ser.parallelism[-1])) <= 0.1
+    np.testing.assert_array_less(np.abs(np.degrees(ser.residual27[-1])), 0.2)
+    assert r.summary["equilibrium_ok"]
