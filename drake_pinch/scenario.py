@@ -13,6 +13,8 @@ from pathlib import Path
 
 from pydrake.common.yaml import yaml_load_data, yaml_load_typed
 
+from .profiles import profile_for
+
 SHAPES = ("parallel", "trapezoid", "halfdisk", "disk", "polygon")
 BACKENDS = ("hydroelastic", "rolling")
 GAMMA_KINDS = ("constant", "transition")
@@ -232,8 +234,6 @@ def validate(s: Scenario) -> Scenario:
         for k, v in enumerate(o.vertices):
             if len(v) != 2:
                 raise ScenarioError(f"object.vertices[{k}] must be [x, y], got {v}")
-    from .profiles import profile_for
-
     try:
         profile_for(o)
     except ValueError as e:
