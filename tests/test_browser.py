@@ -68,10 +68,19 @@ def _assert_scene_drawn(img: np.ndarray) -> None:
 
 
 def _screenshot_file(url: str, out: Path, tmp: Path, budget_ms: int) -> np.ndarray:
-    cmd = [_chromium(), *FLAGS, f"--user-data-dir={tmp / 'profile'}",
-           f"--window-size={WIDTH},{HEIGHT}", f"--virtual-time-budget={budget_ms}",
-           "--run-all-compositor-stages-before-draw", f"--screenshot={out}", url]
-    p = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
+    # Headless chromium's virtual-time screenshot occasionally hangs on a loaded machine (seen
+    # once in CI: 60 s on a 1 s budget); a second try with a fresh profile is not a retry of
+    # the assertion, only of the browser start.
+    for attempt in range(2):
+        cmd = [_chromium(), *FLAGS, f"--user-data-dir={tmp / f'profile{attempt}'}",
+               f"--window-size={WIDTH},{HEIGHT}", f"--virtual-time-budget={budget_ms}",
+               "--run-all-compositor-stages-before-draw", f"--screenshot={out}", url]
+        try:
+            p = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
+            break
+        except subprocess.TimeoutExpired:
+            if attempt == 1:
+                raise
     assert out.is_file(), f"chromium wrote no screenshot (rc {p.returncode}): {p.stderr[-2000:]}"
     return _pixels(out)
 
