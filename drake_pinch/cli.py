@@ -119,9 +119,9 @@ def cmd_summary(args) -> int:
 def cmd_reproduce(args) -> int:
     import os
 
-    from .reproduce import reproduce
+    from .reproduce import BACKENDS, reproduce
 
-    backends = ["hydroelastic", "rolling"] if args.backend == "both" else [args.backend]
+    backends = list(BACKENDS) if args.backend == "both" else [args.backend]
     jobs = args.jobs or max(1, os.cpu_count() or 1)
     out = Path(args.out)
     try:
@@ -138,6 +138,8 @@ def cmd_reproduce(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from .backends import backend_names
+
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
                         help="show Python tracebacks on errors")
@@ -155,7 +157,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the paper's gamma_s transition: 90 deg, then (pi/2) e^(-10 (t-2)) "
                         "from t = 2 s")
     r.add_argument("--duration", type=float, help="simulated time in seconds")
-    r.add_argument("--backend", choices=("hydroelastic", "rolling"), help="plant backend")
+    r.add_argument("--backend", choices=backend_names(), help="plant backend")
     r.add_argument("--time-step", type=float, help="discrete plant time step in seconds")
     r.add_argument("--out", help="output folder (default runs/<scenario>-<backend>)")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -167,7 +169,7 @@ def build_parser() -> argparse.ArgumentParser:
     v = sub.add_parser("view", parents=[common],
                         help="watch and steer a scenario live in Meshcat (localhost)")
     v.add_argument("scenario", help="a preset name (see 'drake-pinch list') or a YAML file")
-    v.add_argument("--backend", choices=("hydroelastic", "rolling"), help="plant backend")
+    v.add_argument("--backend", choices=backend_names(), help="plant backend")
     v.add_argument("--time-step", type=float, help="discrete plant time step in seconds")
     v.add_argument("--gamma-deg", type=float,
                    help="start the gamma_s slider here (degrees; default the scenario's "
@@ -184,7 +186,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     rp = sub.add_parser("reproduce", parents=[common],
                         help="run every Section 6 case and draw Figs. 2-16")
-    rp.add_argument("--backend", choices=("rolling", "hydroelastic", "both"),
+    rp.add_argument("--backend", choices=("rolling", "hydroelastic", "both"),  # reproduce.BACKENDS
                     default="rolling", help="plant backend(s) (default rolling, the paper's model)")
     rp.add_argument("--out", default="runs/reproduce", help="output folder")
     rp.add_argument("--jobs", type=int, help="parallel processes (default: all cores)")

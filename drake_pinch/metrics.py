@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .backends import CONTACT_SIZE
+from .backends import CONTACT_SIZE, backend_class
 from .initial import finger_models
 from .result import Result
 
@@ -99,23 +99,16 @@ def series(result: Result) -> Series:
                   d_N, S_N, X[:, 6:12], result.object_state[:, 3:6])
 
 
-# Tolerances of the equilibrium report, by backend. Hydroelastic: the issue's acceptance
-# (parallel faces: 0.1° parallelism, 0.2° on eq. 27; other shapes: 0.3° on every angle
-# relation; 0.02 N; 1e-3 rad/s).
-# Rolling: the paper's model holds Section 4 exactly, so only integration error remains.
-TOLERANCES = {
-    "hydroelastic": {"parallel_deg": 0.1, "parallel_deg_other": 0.3, "force_N": 0.02,
-                     "angle_deg": 0.2, "angle_deg_other": 0.3, "speed": 1e-3, "dx2": None},
-    "rolling": {"parallel_deg": 1e-3, "parallel_deg_other": 1e-3, "force_N": 1e-4,
-                "angle_deg": 1e-3, "angle_deg_other": 1e-3, "speed": 1e-3, "dx2": 1e-9},
-}
+def tolerances(result: Result) -> dict:
+    """The equilibrium report's tolerances: those of the result's backend (drake_pinch.backends)."""
+    return backend_class(result.backend).tolerances
 
 
 def equilibrium_report(result: Result, ser: Series | None = None) -> dict:
     """Each relation of Section 4 at the last sample: residual, tolerance, ok."""
     ser = ser or series(result)
     s = result.scenario
-    tol = TOLERANCES[result.backend]
+    tol = tolerances(result)
     flat = s.object.shape == "parallel"
     ang_tol = tol["angle_deg"] if flat else tol["angle_deg_other"]
     par_tol = tol["parallel_deg"] if flat else tol["parallel_deg_other"]
@@ -148,7 +141,7 @@ def equilibrium_report(result: Result, ser: Series | None = None) -> dict:
 def settling_time(ser: Series, result: Result) -> float | None:
     """First time after which every relation of the report stays within its tolerance."""
     s = result.scenario
-    tol = TOLERANCES[result.backend]
+    tol = tolerances(result)
     flat = s.object.shape == "parallel"
     ang = tol["angle_deg"] if flat else tol["angle_deg_other"]
     par = tol["parallel_deg"] if flat else tol["parallel_deg_other"]

@@ -28,6 +28,7 @@ GAMMAS = (0.0, 45.0, 90.0)
 # Rolling: the paper's model settles in 11-15 s from the default ±4 mm contact offsets (its
 # rolling radius r - Δx is ~1 mm); the hydroelastic tips settle within ~2 s.
 DURATION = {"hydroelastic": 5.0, "rolling": 20.0}
+BACKENDS = tuple(DURATION)  # the planar plants of Section 6 ("both")
 
 
 @dataclass(frozen=True)

@@ -13,10 +13,10 @@ from pathlib import Path
 
 from pydrake.common.yaml import yaml_load_data, yaml_load_typed
 
+from .backends import backend_names
 from .profiles import profile_for
 
 SHAPES = ("parallel", "trapezoid", "halfdisk", "disk", "polygon")
-BACKENDS = ("hydroelastic", "rolling")
 GAMMA_KINDS = ("constant", "transition")
 
 
@@ -276,9 +276,9 @@ def validate(s: Scenario) -> Scenario:
     _positive(m.time_step, "simulation.time_step")
     _positive(m.accuracy, "simulation.accuracy")
     _positive(m.log_period, "simulation.log_period")
-    if m.backend not in BACKENDS:
+    if m.backend not in backend_names():
         raise ScenarioError(
-            f"simulation.backend '{m.backend}' is unknown; allowed: {', '.join(BACKENDS)}"
+            f"simulation.backend '{m.backend}' is unknown; allowed: {', '.join(backend_names())}"
         )
     if m.time_step > 0.01:
         raise ScenarioError(f"simulation.time_step must be <= 0.01 s, got {m.time_step}")

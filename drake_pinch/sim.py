@@ -9,9 +9,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, EventStatus, OutputPort, System
-from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, TrajectorySource
 
-from .backends import CONTACT_SIZE, PlantHandles
+from .backends import CONTACT_SIZE, Backend, PlantPorts, Sources, make_backend
 from .controller import PinchController
 from .gamma import gamma_trajectory
 from .initial import InitialState, finger_models, solve_initial_state
@@ -23,23 +23,28 @@ GAP_GRACE_S = 0.02  # a tip may leave its face this long before the grasp counts
 
 @dataclass
 class PinchDiagram:
+    """What build_diagram built.
+
+    Attributes:
+        diagram: the Diagram.
+        backend: the plant's Backend (drake_pinch.backends), holding its ports and knowledge.
+        controller: the PinchController.
+        gamma_source: the default γ_s TrajectorySource, or None when a source was given.
+        loggers: {name: VectorLogSink}, the Result fields.
+        meshcat, visualization: given Meshcat and what visualize.add_visualization added.
+    """
+
     diagram: object
-    handles: PlantHandles
+    backend: Backend
     controller: PinchController
     gamma_source: object
     loggers: dict = field(default_factory=dict)
     meshcat: object = None
     visualization: object = None  # visualize.Visualization when built with a Meshcat
 
-
-def add_backend(builder: DiagramBuilder, scenario: Scenario) -> PlantHandles:
-    if scenario.simulation.backend == "rolling":
-        from .backends.rolling import add_rolling_backend
-
-        return add_rolling_backend(builder, scenario)
-    from .backends.hydroelastic import add_hydroelastic_backend
-
-    return add_hydroelastic_backend(builder, scenario)
+    @property
+    def ports(self) -> PlantPorts:
+        return self.backend.ports
 
 
 def build_diagram(scenario: Scenario, meshcat=None, gamma_source=None, fd_source=None,
@@ -57,15 +62,16 @@ def build_diagram(scenario: Scenario, meshcat=None, gamma_source=None, fd_source
     """
     s = scenario
     builder = DiagramBuilder()
-    handles = add_backend(builder, s)
+    backend = make_backend(s)
+    ports = backend.add_to(builder)
     controller = builder.AddSystem(PinchController(
         finger_models(s), s.tips.radius, s.controller.f_d, s.controller.k_v))
     controller.set_name("pinch_controller")
-    builder.Connect(handles.finger_state, controller.GetInputPort("finger_state"))
+    builder.Connect(ports.finger_state, controller.GetInputPort("finger_state"))
     torque = controller.GetOutputPort("torque")
-    applied = controller.GetOutputPort("torque_without_damping") if handles.implicit_damping \
+    applied = controller.GetOutputPort("torque_without_damping") if backend.implicit_damping \
         else torque
-    builder.Connect(applied, handles.torque_input)
+    builder.Connect(applied, ports.torque_input)
     source = None
     gamma_source = _source_port(builder, gamma_source)
     fd_source = _source_port(builder, fd_source)
@@ -74,33 +80,29 @@ def build_diagram(scenario: Scenario, meshcat=None, gamma_source=None, fd_source
             TrajectorySource(gamma_trajectory(s.controller.gamma, s.simulation.duration)))
         source.set_name("gamma_s")
         gamma_source = source.get_output_port()
+    if fd_source is None:
+        fd = builder.AddSystem(ConstantVectorSource([s.controller.f_d]))
+        fd.set_name("f_d")
+        fd_source = fd.get_output_port()
     builder.Connect(gamma_source, controller.GetInputPort("gamma_s"))
-    if "gamma_s_input" in handles.extra:
-        builder.Connect(gamma_source, handles.extra["gamma_s_input"])
-    if fd_source is not None:
-        builder.Connect(fd_source, controller.GetInputPort("f_d"))
-        if "f_d_input" in handles.extra:
-            builder.Connect(fd_source, handles.extra["f_d_input"])
+    builder.Connect(fd_source, controller.GetInputPort("f_d"))
+    observed = backend.add_observers(builder, Sources(gamma_s=gamma_source, f_d=fd_source))
     loggers = {}
     if log:
-        period = s.simulation.log_period
-        if s.simulation.backend == "hydroelastic":
-            period = max(period, s.simulation.time_step)
-        for name, port in (("finger_state", handles.finger_state),
-                           ("object_state", handles.object_state),
+        period = backend.log_period(s.simulation.log_period)
+        for name, port in (("finger_state", ports.finger_state),
+                           ("object_state", ports.object_state),
                            ("torque", torque), ("gamma", gamma_source),
-                           ("contacts", handles.contacts),
-                           *[(k, v) for k, v in handles.extra.items()
-                             if k == "energy"]):
+                           ("contacts", ports.contacts), *observed.items()):
             loggers[name] = LogVectorOutput(port, builder, period)
     visualization = None
     if meshcat is not None:
         from .visualize import add_visualization
 
-        visualization = add_visualization(builder, handles, s, meshcat)
+        visualization = add_visualization(builder, ports, s, meshcat)
     diagram = builder.Build()
-    diagram.set_name(f"drake_pinch[{s.name}, {s.simulation.backend}]")
-    return PinchDiagram(diagram, handles, controller, source, loggers, meshcat, visualization)
+    diagram.set_name(f"drake_pinch[{s.name}, {backend.name}]")
+    return PinchDiagram(diagram, backend, controller, source, loggers, meshcat, visualization)
 
 
 def _source_port(builder: DiagramBuilder, source):
@@ -115,13 +117,11 @@ def _source_port(builder: DiagramBuilder, source):
 
 def initial_state(pd: PinchDiagram, context, s: Scenario) -> InitialState:
     """Solves the initial pose on this diagram's own contact model and sets it in `context`."""
-    if s.simulation.backend == "rolling":
-        guess = np.sqrt(s.initial.force / s.tips.stiffness)
-    else:
-        guess = np.sqrt(s.initial.force / (np.pi * s.tips.hydroelastic_modulus))
+    backend = pd.backend
     init = solve_initial_state(
-        s, lambda q, xo: pd.handles.static_normal_forces(context, q, xo), guess)
-    pd.handles.set_state(context, init.q, np.zeros(6), init.object_pose, np.zeros(3))
+        s, lambda q, xo: backend.static_normal_forces(context, q, xo),
+        backend.nominal_depth(s.initial.force))
+    backend.set_state(context, init.q, np.zeros(6), init.object_pose, np.zeros(3))
     return init
 
 
@@ -131,10 +131,7 @@ def make_simulator(pd: PinchDiagram, s: Scenario, realtime_rate: float = 0.0):
     simulator = Simulator(pd.diagram)
     context = simulator.get_mutable_context()
     init = initial_state(pd, context, s)
-    if s.simulation.backend == "rolling":
-        from .backends.rolling import configure_simulator
-
-        configure_simulator(simulator, s)
+    pd.backend.configure_simulator(simulator)
     simulator.set_target_realtime_rate(realtime_rate)
     return simulator, context, init
 
@@ -158,7 +155,7 @@ class _Monitor:
         if t < self.next_check:
             return EventStatus.Succeeded()
         self.next_check = t + self.period
-        h = self.pd.handles
+        h = self.pd.ports
         x = h.finger_state.Eval(h.finger_state.get_system().GetMyContextFromRoot(root_context))
         xo = h.object_state.Eval(h.object_state.get_system().GetMyContextFromRoot(root_context))
         if not (np.all(np.isfinite(x)) and np.all(np.isfinite(xo))):

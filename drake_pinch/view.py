@@ -126,7 +126,7 @@ def run_view(scenario: Scenario, meshcat, max_time: float | None = None,
 
         def reset() -> None:
             context.SetTime(0.0)
-            pd.handles.set_state(context, init.q, np.zeros(6), init.object_pose, np.zeros(3))
+            pd.backend.set_state(context, init.q, np.zeros(6), init.object_pose, np.zeros(3))
             simulator.Initialize()
 
         reset()
@@ -160,8 +160,8 @@ def run_view(scenario: Scenario, meshcat, max_time: float | None = None,
                 target = t + chunk if max_time is None else min(t + chunk, max_time)
                 try:
                     simulator.AdvanceTo(target)
-                    x = pd.handles.finger_state.Eval(
-                        pd.handles.finger_state.get_system().GetMyContextFromRoot(context))
+                    x = pd.ports.finger_state.Eval(
+                        pd.ports.finger_state.get_system().GetMyContextFromRoot(context))
                     if not np.all(np.isfinite(x)):
                         raise RuntimeError("the state became NaN/inf")
                 except RuntimeError as e:

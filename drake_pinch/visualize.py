@@ -46,7 +46,7 @@ from pydrake.geometry import (
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import LeafSystem
 
-from .backends import CONTACT_SIZE, PlantHandles
+from .backends import CONTACT_SIZE, PlantPorts
 from .initial import finger_models
 from .profiles import profile_for
 from .scenario import Scenario
@@ -297,7 +297,7 @@ class Visualization:
         return path
 
 
-def add_visualization(builder, handles: PlantHandles, scenario: Scenario,
+def add_visualization(builder, handles: PlantPorts, scenario: Scenario,
                       meshcat: Meshcat) -> Visualization:
     """Adds the Meshcat visualizers for this backend to `builder` (see the module docstring).
 

@@ -49,14 +49,14 @@ def test_initial_state_presses_with_the_requested_force(preset):
     context = pd.diagram.CreateDefaultContext()
     init = initial_state(pd, context, s)
     # The achieved force, evaluated anew on the plant's own hydroelastic model.
-    F = pd.handles.static_normal_forces(context, init.q, init.object_pose)
+    F = pd.backend.static_normal_forces(context, init.q, init.object_pose)
     np.testing.assert_allclose(F, s.initial.force, rtol=0.02)
     phi1, phi2 = init.q[:3].sum(), init.q[3:].sum()
     assert np.degrees(phi2 - phi1) == pytest.approx(95.0, abs=1e-9)
     assert init.object_pose[2] == 0.0
     # Each tip touches its own side of the object, at the requested height.
     profile = profile_for(s.object)
-    c = pd.handles.contacts.Eval(pd.handles.contacts.get_system().GetMyContextFromRoot(context))
+    c = pd.ports.contacts.Eval(pd.ports.contacts.get_system().GetMyContextFromRoot(context))
     assert np.all(c[[6, 13]] > 0)  # both tips are pressed in
     n1, n2 = c[4:6], c[11:13]
     assert n1[0] > 0 and n2[0] < 0  # finger 1 pushes rightward, finger 2 leftward

@@ -82,12 +82,12 @@ def test_controller_reads_no_object_or_contact_data():
     init = initial_state(pd, context, s)
     ctrl_ctx = pd.controller.GetMyContextFromRoot(context)
     u0 = pd.controller.GetOutputPort("torque").Eval(ctrl_ctx).copy()
-    contacts0 = pd.handles.contacts.Eval(
-        pd.handles.contacts.get_system().GetMyContextFromRoot(context)).copy()
-    pd.handles.set_state(context, init.q, np.zeros(6), init.object_pose + [0.003, 0.01, 0.4],
+    contacts0 = pd.ports.contacts.Eval(
+        pd.ports.contacts.get_system().GetMyContextFromRoot(context)).copy()
+    pd.backend.set_state(context, init.q, np.zeros(6), init.object_pose + [0.003, 0.01, 0.4],
                          np.array([0.1, -0.2, 3.0]))
-    contacts1 = pd.handles.contacts.Eval(
-        pd.handles.contacts.get_system().GetMyContextFromRoot(context))
+    contacts1 = pd.ports.contacts.Eval(
+        pd.ports.contacts.get_system().GetMyContextFromRoot(context))
     u1 = pd.controller.GetOutputPort("torque").Eval(ctrl_ctx)
     assert np.abs(contacts1[6] - contacts0[6]) > 1e-4  # the contact did change
     np.testing.assert_array_equal(u0, u1)

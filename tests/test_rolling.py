@@ -19,12 +19,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
 
-from drake_pinch.backends.rolling import (
-    ENERGY_FIELDS,
-    RollingPinchPlant,
-    add_rolling_backend,
-    configure_simulator,
-)
+from drake_pinch.backends import Sources
+from drake_pinch.backends.rolling import ENERGY_FIELDS, RollingBackend, RollingPinchPlant
 from drake_pinch.controller import PinchController
 from drake_pinch.initial import finger_models, solve_initial_state
 from drake_pinch.scenario import Scenario
@@ -57,33 +53,37 @@ def _initial_pose(s: Scenario):
 
 def _build(s: Scenario, log_period: float):
     builder = DiagramBuilder()
-    handles = add_rolling_backend(builder, s)
+    backend = RollingBackend(s)
+    ports = backend.add_to(builder)
     ctrl = builder.AddSystem(PinchController(finger_models(s), s.tips.radius, s.controller.f_d,
                                              s.controller.k_v))
     gamma = builder.AddSystem(ConstantVectorSource([math.radians(s.controller.gamma.gamma_deg)]))
-    builder.Connect(handles.finger_state, ctrl.GetInputPort("finger_state"))
+    f_d = builder.AddSystem(ConstantVectorSource([s.controller.f_d]))
+    builder.Connect(ports.finger_state, ctrl.GetInputPort("finger_state"))
     builder.Connect(gamma.get_output_port(), ctrl.GetInputPort("gamma_s"))
-    builder.Connect(gamma.get_output_port(), handles.extra["gamma_s_input"])
-    builder.Connect(ctrl.GetOutputPort("torque"), handles.torque_input)
+    builder.Connect(f_d.get_output_port(), ctrl.GetInputPort("f_d"))
+    builder.Connect(ctrl.GetOutputPort("torque"), ports.torque_input)
+    observed = backend.add_observers(builder, Sources(gamma.get_output_port(),
+                                                      f_d.get_output_port()))
     logs = {}
-    for name, port in (("finger", handles.finger_state), ("object", handles.object_state),
-                       ("contacts", handles.contacts), ("energy", handles.extra["energy"])):
+    for name, port in (("finger", ports.finger_state), ("object", ports.object_state),
+                       ("contacts", ports.contacts), ("energy", observed["energy"])):
         logs[name] = builder.AddSystem(VectorLogSink(port.size(), log_period))
         builder.Connect(port, logs[name].get_input_port())
-    return builder.Build(), handles, logs
+    return builder.Build(), backend, logs
 
 
 @functools.cache
 def _run(case: str) -> dict:
     shape, heights, duration = CASES[case]
     s = _scenario(shape, heights)
-    diagram, handles, logs = _build(s, log_period=0.01)
+    diagram, backend, logs = _build(s, log_period=0.01)
     simulator = Simulator(diagram)
     context = simulator.get_mutable_context()
     q, x_o = _initial_pose(s)
-    handles.set_state(context, q, np.zeros(6), x_o, np.zeros(3))
-    assert handles.static_normal_forces(context, q, x_o) == pytest.approx((s.initial.force,) * 2)
-    configure_simulator(simulator, s)
+    backend.set_state(context, q, np.zeros(6), x_o, np.zeros(3))
+    assert backend.static_normal_forces(context, q, x_o) == pytest.approx((s.initial.force,) * 2)
+    backend.configure_simulator(simulator)
     simulator.AdvanceTo(duration)
     out = {name: log.FindLog(context).data().T for name, log in logs.items()}
     out["t"] = logs["energy"].FindLog(context).sample_times()

@@ -40,8 +40,8 @@ def test_gamma_slider_steers_relative_orientation(meshcat):
         if pending and t >= pending[0][0] - 1e-9:
             meshcat.SetSliderValue(GAMMA_SLIDER, pending.pop(0)[1])
         g, fd = _controller_inputs(pd, context)
-        x = pd.handles.finger_state.Eval(
-            pd.handles.finger_state.get_system().GetMyContextFromRoot(context))
+        x = pd.ports.finger_state.Eval(
+            pd.ports.finger_state.get_system().GetMyContextFromRoot(context))
         samples.append((t, meshcat.GetSliderValue(GAMMA_SLIDER), g, fd, relative_orientation(x)))
 
     out = run_view(s, meshcat, max_time=END, on_step=on_step)

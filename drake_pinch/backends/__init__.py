@@ -1,17 +1,29 @@
-"""Plant backends. Each one adds the fingers and the object to a DiagramBuilder and exports the
-same ports, so the controller, loggers, metrics and plots never know which one runs.
+"""Plant backends: one class per plant, found by name in a registry.
 
-Port layout (all vectors, SI units, frame {P}):
-    finger_state (12): [q11, q12, q13, q21, q22, q23, q̇11, ..., q̇23]
-    object_state (6):  [x_o, y_o, θ_o, ẋ_o, ẏ_o, θ̇_o] (object COM and angle)
+A backend adds the fingers and the object to a DiagramBuilder and exports the same ports
+(:class:`PlantPorts`), so the controller, loggers, metrics, plots and Meshcat never know which one
+runs. Everything that differs between plants lives in its :class:`Backend` subclass: how it builds
+itself, how its Simulator is configured (an integrator, or a discrete step), how deep a tip sits
+for a given force at rest, how the controller's damping term is applied, and the tolerances of its
+equilibrium report. ``sim.py``, ``cli.py``, ``view.py`` and ``visualize.py`` name no backend.
+
+Port contract (all vectors, SI units, frame {P}):
+    finger_state (12): [q11, q12, q13, q21, q22, q23, q̇11, ..., q̇23], the joints the
+        controller drives (for a 3-D hand: the planar flexion joints).
+    object_state (6):  [x_o, y_o, θ_o, ẋ_o, ẏ_o, θ̇_o] (object COM and angle in the grasp plane)
     contacts (14):     per tip i = 1, 2, CONTACT_FIELDS (7 numbers), tip 1 first
-    torque input (6):  joint torques [u1; u2]
+    torque input (6):  joint torques [u1; u2] for the joints of finger_state
+
+Adding a plant: write ``backends/<name>.py`` with a Backend subclass and add one line to
+``_REGISTRY`` below (or call :func:`register_backend` from your own code).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass, field
+import importlib
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -23,30 +35,112 @@ CONTACT_SIZE = len(CONTACT_FIELDS)
 
 
 @dataclass
-class PlantHandles:
-    """What a backend gives the rest of the diagram.
+class PlantPorts:
+    """The ports a backend exports (layout in the module docstring).
 
     Attributes:
         torque_input: the six joint torques to apply.
-        implicit_damping: True when the plant integrates the controller's -k_v q̇ itself (then
-            the controller's `torque_without_damping` output feeds `torque_input`).
-        finger_state, object_state, contacts: output ports, layout above.
-        static_normal_forces: (root diagram context, q (6), x_o (3)) -> (F1, F2), each tip's
-            normal force at rest in that pose, as this backend's contact model gives it (used by
-            the initial-state solver to hit the requested initial force); it may leave that
-            pose set in the context.
-        set_state: (root diagram context, q (6), v (6), x_o (3), v_o (3)) -> None.
-        extra: backend-specific output ports to log, by name (e.g. "energy").
-        plant, scene_graph: the MultibodyPlant and SceneGraph, where the backend has them.
+        finger_state, object_state, contacts: output ports.
+        scene_graph: the SceneGraph holding the bodies' geometry (drawn by Meshcat), or None.
+        plant: the simulated MultibodyPlant, where the backend is one (its contact results feed
+            Drake's ContactVisualizer), else None.
     """
 
     torque_input: object
-    implicit_damping: bool
     finger_state: object
     object_state: object
     contacts: object
-    static_normal_forces: Callable[[object, np.ndarray, np.ndarray], tuple[float, float]]
-    set_state: Callable
-    extra: dict = field(default_factory=dict)
-    plant: object = None
     scene_graph: object = None
+    plant: object = None
+
+
+@dataclass
+class Sources:
+    """The controller's set-points, as output ports of the diagram being built.
+
+    Attributes:
+        gamma_s: γ_s (rad), 1-vector.
+        f_d: f_d (N), 1-vector.
+    """
+
+    gamma_s: object
+    f_d: object
+
+
+class Backend(ABC):
+    """One plant model. Construct it with a validated Scenario, then call :meth:`add_to` once.
+
+    Class attributes:
+        name: the registry name (``simulation.backend`` in a scenario).
+        implicit_damping: True when the plant integrates the controller's -k_v q̇ itself; the
+            controller's ``torque_without_damping`` output then feeds ``torque_input``.
+        tolerances: the equilibrium report's tolerances (drake_pinch.metrics): parallel_deg,
+            parallel_deg_other (non-parallel faces), force_N, angle_deg, angle_deg_other,
+            speed (rad/s), dx2 (m², eq. 24; None to leave that relation out).
+    """
+
+    name: ClassVar[str]
+    implicit_damping: ClassVar[bool]
+    tolerances: ClassVar[dict]
+
+    def __init__(self, scenario):
+        self.scenario = scenario
+        self.ports: PlantPorts | None = None
+
+    @abstractmethod
+    def add_to(self, builder) -> PlantPorts:
+        """Adds the plant to `builder`; returns (and keeps in self.ports) its ports."""
+
+    def add_observers(self, builder, sources: Sources) -> dict:
+        """Adds systems that watch the plant (after the controller's sources exist); returns
+        {name: output port} of extra time series to log (Result field of the same name)."""
+        return {}
+
+    def configure_simulator(self, simulator) -> None:  # noqa: B027 (optional hook)
+        """Sets the integrator (continuous plants); call before Initialize(). Default: none."""
+
+    def log_period(self, requested: float) -> float:
+        """The logging period actually used for a requested one (s)."""
+        return requested
+
+    @abstractmethod
+    def nominal_depth(self, force: float) -> float:
+        """A first guess of the tip deformation Δx (m) that presses with `force` (N) at rest."""
+
+    @abstractmethod
+    def static_normal_forces(self, root_context, q: np.ndarray, xo: np.ndarray
+                             ) -> tuple[float, float]:
+        """Each tip's normal force at rest in pose (q (6), x_o (3)), as this backend's contact
+        model gives it (the initial-state solver iterates on it); may leave the pose set."""
+
+    @abstractmethod
+    def set_state(self, root_context, q, v, xo, vo) -> None:
+        """Sets q (6), q̇ (6), object pose x_o (3) and velocity (3) in the root context."""
+
+
+# name -> "module:Class", imported on first use (pydrake-heavy modules load lazily).
+_REGISTRY: dict[str, str] = {
+    "hydroelastic": "drake_pinch.backends.hydroelastic:HydroelasticBackend",
+    "rolling": "drake_pinch.backends.rolling:RollingBackend",
+}
+
+
+def backend_names() -> tuple[str, ...]:
+    return tuple(_REGISTRY)
+
+
+def register_backend(name: str, target: str) -> None:
+    """Registers a Backend subclass by "module:Class" (for plants outside this package)."""
+    _REGISTRY[name] = target
+
+
+def backend_class(name: str) -> type[Backend]:
+    if name not in _REGISTRY:
+        raise KeyError(f"unknown backend '{name}'; allowed: {', '.join(_REGISTRY)}")
+    module, cls = _REGISTRY[name].split(":")
+    return getattr(importlib.import_module(module), cls)
+
+
+def make_backend(scenario) -> Backend:
+    """The backend named by scenario.simulation.backend, constructed for that scenario."""
+    return backend_class(scenario.simulation.backend)(scenario)

@@ -4,7 +4,7 @@ The fingers come from ``models/fingers/finger.sdf`` (welded at x = 0 and x = d),
 ``models/objects/<shape>.sdf`` on a PlanarJoint, gravity off (assumption v). The controller's
 damping term -k_v q̇ is integrated implicitly by the plant: every joint actuator is PD-controlled
 with kp = 0, kd = k_v and a zero desired velocity, so SAP applies -k_v q̇ at the end of each step
-(an explicit -k_v q̇ at a 1 ms step is unstable on these light links, DESIGN.md §3).
+(an explicit -k_v q̇ at a 1 ms step is unstable on these light links, docs/design.md).
 """
 
 from __future__ import annotations
@@ -24,8 +24,7 @@ from pydrake.systems.primitives import ConstantVectorSource
 
 from ..models import MODELS_DIR, PACKAGE, model_sources
 from ..profiles import profile_for
-from ..scenario import Scenario
-from . import CONTACT_SIZE, PlantHandles
+from . import CONTACT_SIZE, Backend, PlantPorts
 
 
 def _rot90(v: np.ndarray) -> np.ndarray:
@@ -118,66 +117,97 @@ class ContactReporter(LeafSystem):
         output.SetFromVector(out)
 
 
-def add_hydroelastic_backend(builder, scenario: Scenario) -> PlantHandles:
-    s = scenario
-    config = MultibodyPlantConfig(time_step=s.simulation.time_step,
-                                  discrete_contact_approximation="sap",
-                                  contact_model="hydroelastic")
-    plant, scene_graph = AddMultibodyPlant(config, builder)
-    plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
-    sources = model_sources(s)
-    fingers = []
-    for i, x in enumerate((0.0, s.fingers.spacing)):
-        (inst,) = _load(plant, sources["finger"], f"finger{i + 1}")
-        plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base", inst),
-                         RigidTransform([x, 0.0, 0.0]))
-        fingers.append(inst)
-    (obj_inst,) = _load(plant, sources["object"], "")
-    obj_body = plant.GetBodyByName("object", obj_inst)
-    planar = plant.AddJoint(PlanarJoint("object_planar", plant.world_frame(),
-                                        obj_body.body_frame(), damping=[0.0, 0.0, 0.0]))
-    for inst in fingers:
-        for j in range(3):
-            # The SDFormat parser gives each revolute joint an actuator.
-            act = plant.GetJointActuatorByName(f"joint{j + 1}", inst)
-            act.set_controller_gains(PdControllerGains(p=0.0, d=s.controller.k_v))
-    plant.Finalize()
-    for i, inst in enumerate(fingers):
-        for j in range(3):  # actuation vector = [u1; u2]
-            act = plant.GetJointActuatorByName(f"joint{j + 1}", inst)
-            assert act.input_start() == 3 * i + j
+class HydroelasticBackend(Backend):
+    """A discrete (SAP) MultibodyPlant with compliant-hydroelastic tips (module docstring)."""
 
-    splitter = builder.AddSystem(StateSplitter(plant, fingers, planar))
-    builder.Connect(plant.get_state_output_port(), splitter.get_input_port())
-    for inst in fingers:
-        size = plant.get_desired_state_input_port(inst).size()
-        zero = builder.AddSystem(ConstantVectorSource(np.zeros(size)))
-        builder.Connect(zero.get_output_port(), plant.get_desired_state_input_port(inst))
+    name = "hydroelastic"
+    implicit_damping = True
+    # The issue's acceptance: parallel faces 0.1° parallelism and 0.2° on eq. 27; other shapes
+    # 0.3° on every angle relation; 0.02 N; 1e-3 rad/s.
+    tolerances = {"parallel_deg": 0.1, "parallel_deg_other": 0.3, "force_N": 0.02,
+                  "angle_deg": 0.2, "angle_deg_other": 0.3, "speed": 1e-3, "dx2": None}
 
-    tip_bodies = [plant.GetBodyByName("link3", m) for m in fingers]
-    tip_geoms = [plant.GetCollisionGeometriesForBody(b)[0] for b in tip_bodies]
-    obj_geom = plant.GetCollisionGeometriesForBody(obj_body)[0]
-    profile = profile_for(s.object)
-    reporter = builder.AddSystem(ContactReporter(
-        plant, tip_geoms, obj_geom, tip_bodies, obj_body, profile, s.tips.radius,
-        s.fingers.lengths[2]))
-    builder.Connect(plant.get_contact_results_output_port(),
-                    reporter.GetInputPort("contact_results"))
-    builder.Connect(plant.get_body_poses_output_port(), reporter.GetInputPort("body_poses"))
+    def add_to(self, builder) -> PlantPorts:
+        s = self.scenario
+        config = MultibodyPlantConfig(time_step=s.simulation.time_step,
+                                      discrete_contact_approximation="sap",
+                                      contact_model="hydroelastic")
+        plant, scene_graph = AddMultibodyPlant(config, builder)
+        plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
+        sources = model_sources(s)
+        fingers = []
+        for i, x in enumerate((0.0, s.fingers.spacing)):
+            (inst,) = _load(plant, sources["finger"], f"finger{i + 1}")
+            plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base", inst),
+                             RigidTransform([x, 0.0, 0.0]))
+            fingers.append(inst)
+        (obj_inst,) = _load(plant, sources["object"], "")
+        obj_body = plant.GetBodyByName("object", obj_inst)
+        planar = plant.AddJoint(PlanarJoint("object_planar", plant.world_frame(),
+                                            obj_body.body_frame(), damping=[0.0, 0.0, 0.0]))
+        for inst in fingers:
+            for j in range(3):
+                # The SDFormat parser gives each revolute joint an actuator.
+                act = plant.GetJointActuatorByName(f"joint{j + 1}", inst)
+                act.set_controller_gains(PdControllerGains(p=0.0, d=s.controller.k_v))
+        plant.Finalize()
+        for i, inst in enumerate(fingers):
+            for j in range(3):  # actuation vector = [u1; u2]
+                act = plant.GetJointActuatorByName(f"joint{j + 1}", inst)
+                assert act.input_start() == 3 * i + j
 
-    def set_state(root_context, q, v, xo, vo):
+        splitter = builder.AddSystem(StateSplitter(plant, fingers, planar))
+        builder.Connect(plant.get_state_output_port(), splitter.get_input_port())
+        for inst in fingers:
+            size = plant.get_desired_state_input_port(inst).size()
+            zero = builder.AddSystem(ConstantVectorSource(np.zeros(size)))
+            builder.Connect(zero.get_output_port(), plant.get_desired_state_input_port(inst))
+
+        tip_bodies = [plant.GetBodyByName("link3", m) for m in fingers]
+        self._tip_geoms = [plant.GetCollisionGeometriesForBody(b)[0] for b in tip_bodies]
+        self._obj_geom = plant.GetCollisionGeometriesForBody(obj_body)[0]
+        profile = profile_for(s.object)
+        reporter = builder.AddSystem(ContactReporter(
+            plant, self._tip_geoms, self._obj_geom, tip_bodies, obj_body, profile,
+            s.tips.radius, s.fingers.lengths[2]))
+        builder.Connect(plant.get_contact_results_output_port(),
+                        reporter.GetInputPort("contact_results"))
+        builder.Connect(plant.get_body_poses_output_port(), reporter.GetInputPort("body_poses"))
+        self._plant, self._scene_graph = plant, scene_graph
+        self._fingers, self._planar = fingers, planar
+        self.ports = PlantPorts(
+            torque_input=plant.get_actuation_input_port(),
+            finger_state=splitter.GetOutputPort("finger_state"),
+            object_state=splitter.GetOutputPort("object_state"),
+            contacts=reporter.get_output_port(),
+            scene_graph=scene_graph,
+            plant=plant,
+        )
+        return self.ports
+
+    def log_period(self, requested: float) -> float:
+        # A discrete plant's state changes once per step: a finer log repeats samples.
+        return max(requested, self.scenario.simulation.time_step)
+
+    def nominal_depth(self, force: float) -> float:
+        # F = πE d² (1 - 2d/3R) ≈ πE d² for a compliant sphere on a rigid face (docs/design.md).
+        return float(np.sqrt(force / (np.pi * self.scenario.tips.hydroelastic_modulus)))
+
+    def set_state(self, root_context, q, v, xo, vo) -> None:
+        plant = self._plant
         ctx = plant.GetMyMutableContextFromRoot(root_context)
-        for k, inst in enumerate(fingers):
+        for k, inst in enumerate(self._fingers):
             plant.SetPositions(ctx, inst, np.asarray(q[3 * k: 3 * k + 3]))
             plant.SetVelocities(ctx, inst, np.asarray(v[3 * k: 3 * k + 3]))
-        planar.set_pose(ctx, xo[:2], xo[2])
-        planar.set_translational_velocity(ctx, vo[:2])
-        planar.set_angular_velocity(ctx, vo[2])
+        self._planar.set_pose(ctx, xo[:2], xo[2])
+        self._planar.set_translational_velocity(ctx, vo[:2])
+        self._planar.set_angular_velocity(ctx, vo[2])
 
-    def static_normal_forces(root_context, q, xo):
-        set_state(root_context, q, np.zeros(6), xo, np.zeros(3))
-        sg_ctx = scene_graph.GetMyContextFromRoot(root_context)
-        query = scene_graph.get_query_output_port().Eval(sg_ctx)
+    def static_normal_forces(self, root_context, q, xo) -> tuple[float, float]:
+        self.set_state(root_context, q, np.zeros(6), xo, np.zeros(3))
+        sg_ctx = self._scene_graph.GetMyContextFromRoot(root_context)
+        query = self._scene_graph.get_query_output_port().Eval(sg_ctx)
+        obj_geom, tip_geoms = self._obj_geom, self._tip_geoms
         forces = [0.0, 0.0]
         for surface in query.ComputeContactSurfaces(HydroelasticContactRepresentation.kPolygon):
             ids = (surface.id_M(), surface.id_N())
@@ -193,19 +223,6 @@ def add_hydroelastic_backend(builder, scenario: Scenario) -> PlantHandles:
                     * surface.face_normal(f)
             forces[tip_geoms.index(other)] = float(np.linalg.norm(total[:2]))
         return tuple(forces)
-
-    return PlantHandles(
-        torque_input=plant.get_actuation_input_port(),
-        implicit_damping=True,
-        finger_state=splitter.GetOutputPort("finger_state"),
-        object_state=splitter.GetOutputPort("object_state"),
-        contacts=reporter.get_output_port(),
-        static_normal_forces=static_normal_forces,
-        set_state=set_state,
-        extra={},
-        plant=plant,
-        scene_graph=scene_graph,
-    )
 
 
 def _load(plant, source: str, prefix: str):

@@ -13,8 +13,8 @@ point c_i is the profile point nearest to the tip centre, Δx_i = r - (signed di
 normal n_i = -(outward normal) and t_i = R(90°) n_i; the normal's rate is that of the profile's
 curvature there (straight edge, arc, or a vertex, treated as an arc of radius 0).
 
-Sign convention (DESIGN.md, "The paper's model"): with a counter-clockwise θ_o the θ_o entries of
-(5) and (10) are the opposite of the printed ones:
+Sign convention (docs/design.md, "The paper's model"): with a counter-clockwise θ_o the θ_o
+entries of (5) and (10) are the opposite of the printed ones:
     A_i3 = [-t_iᵀ, -t_iᵀ p̂_oci] = [-t_iᵀ, -n_iᵀ p_oci],
     D_i3 = [-n_iᵀ, -n_iᵀ p̂_oci] = [-n_iᵀ, t_iᵀ p_oci].
 The force on the object from tip i is n_i f_i + t_i λ_i. The law (7) is used as printed (f_i is
@@ -43,8 +43,8 @@ Ports of the system (`RollingPinchPlant`):
 
 State: continuous, [x (9), ẋ (9), ∫W dt (1)].
 
-Use `add_rolling_backend(builder, scenario)` to add it, and `configure_simulator(simulator,
-scenario)` to choose the integrator measured fastest for it (see INTEGRATOR below).
+`RollingBackend` (registry name "rolling") adds it to a diagram; `configure_simulator(simulator,
+scenario)` chooses the integrator measured fastest for it (see INTEGRATOR below).
 """
 
 from __future__ import annotations
@@ -53,11 +53,11 @@ import math
 
 import numpy as np
 from pydrake.systems.analysis import ResetIntegratorFromFlags
-from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
+from pydrake.systems.framework import BasicVector, LeafSystem
 
 from ..profiles import Arc, Line, moment_of_inertia, profile_for
 from ..scenario import Scenario, gamma_at
-from . import CONTACT_SIZE, PlantHandles
+from . import CONTACT_SIZE, Backend, PlantPorts, Sources
 
 ENERGY_FIELDS = ("V", "W", "W_integral", "residual", "V_plus_W_integral", "kinetic", "grip",
                  "orientation", "tips")
@@ -558,30 +558,43 @@ class RollingPinchPlant(LeafSystem):
         context.SetContinuousState(np.concatenate([x, v, [0.0]]))
 
 
-def add_rolling_backend(builder: DiagramBuilder, scenario: Scenario) -> PlantHandles:
-    """Adds the rolling model to `builder` and returns its ports (drake_pinch.backends).
+class RollingBackend(Backend):
+    """The paper's model, eq. (1)-(10), as one continuous LeafSystem (module docstring)."""
 
-    The caller must connect handles.torque_input (the controller's full "torque") and
-    handles.extra["gamma_s_input"] (the controller's γ_s source). handles.extra also holds
-    "energy" (output, ENERGY_FIELDS), "f_d_input" (optional input) and "system".
-    """
-    plant = builder.AddSystem(RollingPinchPlant(scenario))
-    plant.set_name("rolling_plant")
-    return PlantHandles(
-        torque_input=plant.get_input_port(0),
-        implicit_damping=False,
-        finger_state=plant.GetOutputPort("finger_state"),
-        object_state=plant.GetOutputPort("object_state"),
-        contacts=plant.GetOutputPort("contacts"),
-        static_normal_forces=lambda root_context, q6, xo3: plant.static_normal_forces(q6, xo3),
-        set_state=plant.set_state,
-        extra={
-            "energy": plant.GetOutputPort("energy"),
-            "gamma_s_input": plant.GetInputPort("gamma_s"),
-            "f_d_input": plant.GetInputPort("f_d"),
-            "system": plant,
-        },
-    )
+    name = "rolling"
+    implicit_damping = False  # continuous: the controller's full eq. (11) is applied
+    # The paper's model holds Section 4 exactly, so only integration error remains.
+    tolerances = {"parallel_deg": 1e-3, "parallel_deg_other": 1e-3, "force_N": 1e-4,
+                  "angle_deg": 1e-3, "angle_deg_other": 1e-3, "speed": 1e-3, "dx2": 1e-9}
+
+    def add_to(self, builder) -> PlantPorts:
+        plant = builder.AddSystem(RollingPinchPlant(self.scenario))
+        plant.set_name("rolling_plant")
+        self.system = plant
+        self.ports = PlantPorts(
+            torque_input=plant.GetInputPort("torque"),
+            finger_state=plant.GetOutputPort("finger_state"),
+            object_state=plant.GetOutputPort("object_state"),
+            contacts=plant.GetOutputPort("contacts"),
+        )
+        return self.ports
+
+    def add_observers(self, builder, sources: Sources) -> dict:
+        builder.Connect(sources.gamma_s, self.system.GetInputPort("gamma_s"))
+        builder.Connect(sources.f_d, self.system.GetInputPort("f_d"))
+        return {"energy": self.system.GetOutputPort("energy")}
+
+    def configure_simulator(self, simulator) -> None:
+        configure_simulator(simulator, self.scenario)
+
+    def nominal_depth(self, force: float) -> float:
+        return float(np.sqrt(force / self.scenario.tips.stiffness))  # f = k Δx² at rest, (7)
+
+    def static_normal_forces(self, root_context, q, xo) -> tuple[float, float]:
+        return self.system.static_normal_forces(q, xo)
+
+    def set_state(self, root_context, q, v, xo, vo) -> None:
+        self.system.set_state(root_context, q, v, xo, vo)
 
 
 def configure_simulator(simulator, scenario: Scenario):
