@@ -47,8 +47,8 @@ def cmd_list(args) -> int:
 
 
 def cmd_run(args) -> int:
-    from .metrics import format_report
-    from .plots import quicklook
+    from . import metrics
+    from .quicklook import quicklook
     from .scenario import ScenarioError, load_scenario
     from .sim import simulate
 
@@ -67,9 +67,9 @@ def cmd_run(args) -> int:
         result = simulate(s, html=args.html)
     except ScenarioError as e:
         return _fail(str(e))
-    result.save(out)
+    summary = metrics.save(result, out)
     png = quicklook(result, out / "quicklook.png")
-    print(format_report(result.summary))
+    print(metrics.format_report(summary))
     print(f"wrote {out / 'result.npz'}, {out / 'summary.json'}, {png}")
     if args.html:
         print(f"wrote {args.html} (standalone Meshcat recording: open it in a browser)")
@@ -105,14 +105,13 @@ def cmd_view(args) -> int:
 
 
 def cmd_summary(args) -> int:
-    from .metrics import format_report
-    from .result import Result
+    from .metrics import format_report, load_summary
 
     try:
-        r = Result.load(args.dir)
+        summary = load_summary(args.dir)
     except (OSError, KeyError, ValueError) as e:
         return _fail(f"cannot read a result from '{args.dir}': {e}")
-    print(json.dumps(r.summary, indent=2) if args.json else format_report(r.summary))
+    print(json.dumps(summary, indent=2) if args.json else format_report(summary))
     return EXIT_OK
 
 

@@ -1,4 +1,11 @@
-"""Quantities of Sections 2-4 from a Result, and the equilibrium report of Section 4.
+"""Quantities of Sections 2-4 from a Result, the equilibrium report of Section 4, and the run's
+summary with its JSON form.
+
+The summary is computed here from a Result's time series, never stored in the Result:
+
+    summary = metrics.summarize(result)        # a dict (NaN/inf as None)
+    summary = metrics.save(result, folder)     # result.npz + summary.json; returns the summary
+    summary = metrics.load_summary(folder)     # summary.json (recomputed if it is missing)
 
 Angle conventions (the paper's, Fig. 1): n_i is the inward object normal at contact i and
 R_ci = [n_i t_i]; φ0 is half the angle between the tangent lines, from eq. (3):
@@ -8,7 +15,9 @@ R_ci = [n_i t_i]; φ0 is half the angle between the tangent lines, from eq. (3):
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -104,62 +113,74 @@ def tolerances(result: Result) -> dict:
     return backend_class(result.backend).tolerances
 
 
-def equilibrium_report(result: Result, ser: Series | None = None) -> dict:
-    """Each relation of Section 4 at the last sample: residual, tolerance, ok."""
+@dataclass(frozen=True)
+class Relation:
+    """One relation of Section 4 over the run: its residual at every sample and the tolerance
+    within which it counts as holding."""
+
+    name: str
+    residual: np.ndarray  # (N,)
+    tolerance: float
+    unit: str
+
+    @property
+    def holds(self) -> np.ndarray:
+        """(N,) bool: the residual is finite and within the tolerance."""
+        with np.errstate(invalid="ignore"):
+            return np.isfinite(self.residual) & (np.abs(self.residual) <= self.tolerance)
+
+
+def relations(result: Result, ser: Series | None = None) -> list[Relation]:
+    """Every relation of Section 4 as a residual time series with its tolerance (the one place
+    they are written: the equilibrium report reads their last sample, the settling time their
+    whole run)."""
     ser = ser or series(result)
     s = result.scenario
     tol = tolerances(result)
+    f_d = s.controller.f_d
     flat = s.object.shape == "parallel"
     ang_tol = tol["angle_deg"] if flat else tol["angle_deg_other"]
     par_tol = tol["parallel_deg"] if flat else tol["parallel_deg_other"]
-    k = -1
-    rep = {}
-
-    def add(name, residual, tolerance, unit):
-        residual = float(residual)
-        rep[name] = {"residual": residual, "tolerance": tolerance, "unit": unit,
-                     "ok": bool(np.isfinite(residual) and abs(residual) <= tolerance)}
-
-    add("t1t2 parallel to c1c2", np.degrees(ser.parallelism[k]), par_tol, "deg")
+    out = [Relation("t1t2 parallel to c1c2", np.degrees(ser.parallelism), par_tol, "deg")]
     for i in range(2):
-        add(f"f_c{i + 1} = f_d", ser.f_c[k, i] - s.controller.f_d, tol["force_N"], "N")
+        out.append(Relation(f"f_c{i + 1} = f_d", ser.f_c[:, i] - f_d, tol["force_N"], "N"))
     for i in range(2):
-        add(f"phi2 - phi1 = gamma_s + beta_{i + 1} (27)", np.degrees(ser.residual27[k, i]),
-            ang_tol, "deg")
+        out.append(Relation(f"phi2 - phi1 = gamma_s + beta_{i + 1} (27)",
+                            np.degrees(ser.residual27[:, i]), ang_tol, "deg"))
     for i in range(2):
-        add(f"atan(lambda_{i + 1}/f_{i + 1}) = phi_f{i + 1} (23)",
-            np.degrees(wrap(ser.force_angle[k, i] - ser.phi_f[k, i])), ang_tol, "deg")
+        out.append(Relation(f"atan(lambda_{i + 1}/f_{i + 1}) = phi_f{i + 1} (23)",
+                            np.degrees(wrap(ser.force_angle[:, i] - ser.phi_f[:, i])), ang_tol,
+                            "deg"))
     if tol["dx2"] is not None:
         for i in range(2):
-            add(f"dx_{i + 1}^2 = f_d cos(phi_f{i + 1}) / k (24)",
-                ser.dx[k, i] ** 2 - s.controller.f_d * np.cos(ser.phi_f[k, i]) / s.tips.stiffness,
-                tol["dx2"], "m^2")
-    add("joints at rest: max |qdot|", np.max(np.abs(ser.qdot[k])), tol["speed"], "rad/s")
-    return rep
+            out.append(Relation(
+                f"dx_{i + 1}^2 = f_d cos(phi_f{i + 1}) / k (24)",
+                ser.dx[:, i] ** 2 - f_d * np.cos(ser.phi_f[:, i]) / s.tips.stiffness,
+                tol["dx2"], "m^2"))
+    out.append(Relation("joints at rest: max |qdot|", np.max(np.abs(ser.qdot), axis=1),
+                        tol["speed"], "rad/s"))
+    return out
 
 
-def settling_time(ser: Series, result: Result) -> float | None:
-    """First time after which every relation of the report stays within its tolerance."""
-    s = result.scenario
-    tol = tolerances(result)
-    flat = s.object.shape == "parallel"
-    ang = tol["angle_deg"] if flat else tol["angle_deg_other"]
-    par = tol["parallel_deg"] if flat else tol["parallel_deg_other"]
-    with np.errstate(invalid="ignore"):
-        ok = (
-            (np.abs(np.degrees(ser.parallelism)) <= par)
-            & np.all(np.abs(ser.f_c - s.controller.f_d) <= tol["force_N"], axis=1)
-            & np.all(np.abs(np.degrees(ser.residual27)) <= ang, axis=1)
-            & np.all(np.abs(np.degrees(wrap(ser.force_angle - ser.phi_f))) <= ang, axis=1)
-            & (np.max(np.abs(ser.qdot), axis=1) <= tol["speed"])
-        )
-        if tol["dx2"] is not None:
-            ok &= np.all(np.abs(ser.dx**2 - s.controller.f_d * np.cos(ser.phi_f)
-                                / s.tips.stiffness) <= tol["dx2"], axis=1)
+def equilibrium_report(result: Result, ser: Series | None = None,
+                       rels: list[Relation] | None = None) -> dict:
+    """Each relation of Section 4 at the last sample: residual, tolerance, ok."""
+    rels = rels if rels is not None else relations(result, ser)
+    return {r.name: {"residual": float(r.residual[-1]), "tolerance": r.tolerance, "unit": r.unit,
+                     "ok": bool(r.holds[-1])} for r in rels}
+
+
+def settling_time(result: Result, ser: Series | None = None,
+                  rels: list[Relation] | None = None) -> float | None:
+    """First time after which every relation of the report stays within its tolerance (None
+    when they do not all hold at the last sample, i.e. exactly when the report fails)."""
+    rels = rels if rels is not None else relations(result, ser)
+    t = result.t
+    ok = np.all([r.holds for r in rels], axis=0)
     if not ok[-1]:
         return None
     bad = np.nonzero(~ok)[0]
-    return float(ser.t[bad[-1] + 1]) if len(bad) else float(ser.t[0])
+    return float(t[bad[-1] + 1]) if len(bad) else float(t[0])
 
 
 def summarize(result: Result) -> dict:
@@ -174,10 +195,9 @@ def summarize(result: Result) -> dict:
     fa10 = float(np.max(np.abs(np.degrees(ser.force_angle[after10])))) if after10.any() \
         else None
     k = -1
-    report = equilibrium_report(result, ser)
-    from .result import _finite
-
-    return _finite({
+    rels = relations(result, ser)
+    report = equilibrium_report(result, rels=rels)
+    return finite({
         "scenario": s.name,
         "backend": result.backend,
         "status": result.status,
@@ -189,7 +209,7 @@ def summarize(result: Result) -> dict:
         "initial_force": result.initial_forces,
         "max_force_angle_deg": fa,
         "max_force_angle_after_10ms_deg": fa10,
-        "settling_time": settling_time(ser, result),
+        "settling_time": settling_time(result, rels=rels),
         "equilibrium": report,
         "equilibrium_ok": all(v["ok"] for v in report.values()),
         "final": {
@@ -209,6 +229,45 @@ def summarize(result: Result) -> dict:
             "max_object_angular_speed": float(abs(ser.v_obj[k, 2])),  # rad/s
         },
     })
+
+
+def finite(obj):
+    """`obj` with NaN/inf as None (JSON null), so strict JSON parsers read it."""
+    if isinstance(obj, dict):
+        return {k: finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [finite(v) for v in obj]
+    if isinstance(obj, float) and not np.isfinite(obj):
+        return None
+    return obj
+
+
+SUMMARY_FILE = "summary.json"
+
+
+def write_summary(summary: dict, out_dir: str | Path) -> Path:
+    """Writes `summary` as strict JSON to out_dir/summary.json; returns the file."""
+    path = Path(out_dir) / SUMMARY_FILE
+    path.write_text(json.dumps(finite(summary), indent=2, allow_nan=False) + "\n")
+    return path
+
+
+def save(result: Result, out_dir: str | Path, summary: dict | None = None) -> dict:
+    """Writes result.npz (Result.save) and summary.json (from `summary`, or summarized now)
+    into out_dir; returns the summary."""
+    summary = summarize(result) if summary is None else summary
+    result.save(out_dir)
+    write_summary(summary, out_dir)
+    return summary
+
+
+def load_summary(out_dir: str | Path) -> dict:
+    """The summary of a saved run: its summary.json, or, where that is missing, recomputed from
+    its result.npz."""
+    path = Path(out_dir) / SUMMARY_FILE
+    if path.is_file():
+        return json.loads(path.read_text())
+    return summarize(Result.load(out_dir))
 
 
 def format_report(summary: dict) -> str:

@@ -70,6 +70,7 @@ def _run_one(case: Case, out_dir: str, html: bool) -> tuple[str, str, float]:
     import os
 
     os.environ.setdefault("MPLBACKEND", "Agg")
+    from .metrics import save
     from .sim import simulate
 
     s = scenario_for(case)
@@ -82,7 +83,7 @@ def _run_one(case: Case, out_dir: str, html: bool) -> tuple[str, str, float]:
     t0 = time.perf_counter()
     kwargs = {"html": str(folder / "recording.html")} if html else {}
     result = simulate(s, meshcat=meshcat, **kwargs)
-    result.save(folder)
+    save(result, folder)
     return case.name, result.status, time.perf_counter() - t0
 
 
@@ -127,27 +128,38 @@ def reproduce(out: Path, backends, jobs: int, html: bool = False, only=None) -> 
         raise ValueError(f"--only {' '.join(only)} matches no case; cases are named like "
                          f"{cases(backends)[0].name}")
     statuses = run_cases(todo, out, jobs, html)
-    from .figures import write_all
+    from .paper_figures import write_all
 
-    write_all(out, todo)
+    write_all(out, load_results(out, todo))
     write_tables(out, todo)
     return statuses
 
 
-def _load(out: Path, case: Case):
+def case_folder(out: Path, case: Case) -> Path:
+    return out / "cases" / case.name
+
+
+def saved_cases(out: Path, todo: list[Case]) -> list[Case]:
+    """The cases of `todo` whose result.npz exists under out/cases/."""
+    return [c for c in todo if (case_folder(out, c) / "result.npz").is_file()]
+
+
+def load_results(out: Path, todo: list[Case]) -> dict:
+    """{(shape, gamma_deg or None, backend): Result} of the saved cases, each loaded once (the
+    form drake_pinch.paper_figures takes)."""
     from .result import Result
 
-    folder = out / "cases" / case.name
-    return Result.load(folder) if (folder / "result.npz").is_file() else None
+    return {(c.shape, c.gamma_deg, c.backend): Result.load(case_folder(out, c))
+            for c in saved_cases(out, todo)}
 
 
 def write_tables(out: Path, todo: list[Case]) -> None:
+    """summary.csv and summary.md from the saved cases' summaries (summary.json)."""
+    from .metrics import load_summary
+
     rows = []
-    for c in todo:
-        r = _load(out, c)
-        if r is None:
-            continue
-        sm = r.summary
+    for c in saved_cases(out, todo):
+        sm = load_summary(case_folder(out, c))
         f = sm["final"]
         eq = sm["equilibrium"]
         res27 = [v["residual"] for k, v in eq.items() if "(27)" in k]

@@ -1,4 +1,9 @@
-"""A run's time series and metadata, saved as ``result.npz`` + ``summary.json``."""
+"""A run's time series and metadata, saved as ``result.npz``.
+
+Data only: nothing here computes or stores a summary. The summary and its JSON form
+(``summary.json``) are drake_pinch.metrics's: ``metrics.summarize(result)``, ``metrics.save(result,
+folder)`` (both files), ``metrics.load_summary(folder)``.
+"""
 
 from __future__ import annotations
 
@@ -36,14 +41,14 @@ class Result:
     status_message: str = ""
     wall_time_s: float = 0.0
     initial_forces: list[float] = field(default_factory=list)
-    summary: dict = field(default_factory=dict)
 
     @property
     def backend(self) -> str:
         return self.scenario.simulation.backend
 
     def save(self, out_dir: str | Path) -> Path:
-        """Writes result.npz and summary.json into out_dir (created); returns the folder."""
+        """Writes result.npz into out_dir (created); returns the folder. (metrics.save writes
+        summary.json beside it.)"""
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
         np.savez_compressed(
@@ -55,8 +60,6 @@ class Result:
                 "status": self.status, "status_time": self.status_time,
                 "status_message": self.status_message, "wall_time_s": self.wall_time_s,
                 "initial_forces": self.initial_forces})))
-        (out / "summary.json").write_text(
-            json.dumps(_finite(self.summary), indent=2, allow_nan=False) + "\n")
         return out
 
     @staticmethod
@@ -68,22 +71,4 @@ class Result:
             r = Result(scenario=scenario, t=z["t"], finger_state=z["finger_state"],
                        object_state=z["object_state"], torque=z["torque"], gamma=z["gamma"],
                        contacts=z["contacts"], energy=z["energy"], **meta)
-        summary = out / "summary.json"
-        if summary.is_file():
-            r.summary = json.loads(summary.read_text())
-        else:  # recompute what the time series hold
-            from .metrics import summarize
-
-            r.summary = _finite(summarize(r))
         return r
-
-
-def _finite(obj):
-    """The summary with NaN/inf as None (JSON null), so strict JSON parsers read it."""
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_finite(v) for v in obj]
-    if isinstance(obj, float) and not np.isfinite(obj):
-        return None
-    return obj

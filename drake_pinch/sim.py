@@ -192,7 +192,7 @@ class _Monitor:
 
 def simulate(scenario: Scenario, meshcat=None, progress: bool | None = None,
              realtime_rate: float = 0.0, html=None) -> Result:
-    """Runs the scenario and returns its Result (with summary and equilibrium report).
+    """Runs the scenario and returns its Result (metrics.summarize(result) reports on it).
 
     A run that loses a contact or diverges stops early with that status; everything logged up
     to then is kept. Bad scenarios raise ScenarioError before anything runs.
@@ -201,8 +201,6 @@ def simulate(scenario: Scenario, meshcat=None, progress: bool | None = None,
         html: a path: record the run in Meshcat (a localhost one is started when `meshcat` is
             None) and write it there as a standalone HTML page that plays from disk.
     """
-    from .metrics import summarize
-
     s = scenario
     progress = s.simulation.progress if progress is None else progress
     if html is not None and meshcat is None:
@@ -242,5 +240,4 @@ def simulate(scenario: Scenario, meshcat=None, progress: bool | None = None,
         energy=data.get("energy", np.zeros((0, 0))), status=monitor.status,
         status_time=monitor.status_time, status_message=monitor.message, wall_time_s=wall,
         initial_forces=[float(f) for f in init.forces])
-    result.summary = summarize(result)
     return result

@@ -8,6 +8,7 @@ Usage: python tools/bench.py [--backend hydroelastic|rolling] [--duration 5] [--
 import argparse
 import time
 
+from drake_pinch.metrics import summarize
 from drake_pinch.scenario import load_scenario, validate
 from drake_pinch.sim import simulate
 
@@ -49,7 +50,7 @@ def main():
         t0 = time.perf_counter()
         r = simulate(s)
         wall = time.perf_counter() - t0
-        sm = r.summary
+        sm = summarize(r)
         eq = {k: v for k, v in sm["equilibrium"].items()}
         res = [v["residual"] for v in eq.values()]
         name = f"{preset} " + ("90->0 transition" if transition else f"gamma={gamma:g}")
