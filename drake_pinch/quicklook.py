@@ -1,26 +1,28 @@
-"""Figures from Results (matplotlib, Agg backend, PNG)."""
+"""The quick look at one run: a four-panel PNG that ``drake-pinch run`` writes beside the result.
+
+Drawn on a ``matplotlib.figure.Figure`` (no pyplot, no global backend), so importing this module
+and drawing leave matplotlib's state alone.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from .metrics import series  # noqa: E402
-from .result import Result  # noqa: E402
+from .metrics import series
+from .result import Result
 
 
-def quicklook(result: Result, path: str | Path) -> Path:
+def quicklook_figure(result: Result) -> Figure:
     """Four panels: contact forces, angles of Section 4, joint speeds, force angles."""
     ser = series(result)
     s = result.scenario
     t = ser.t
     live = np.all(ser.f > 0, axis=1)
-    fig, ax = plt.subplots(2, 2, figsize=(11, 7.5), sharex=True)
+    fig = Figure(figsize=(11, 7.5))
+    ax = fig.subplots(2, 2, sharex=True)
     a = ax[0, 0]
     a.plot(t[live], ser.f_c[live, 0], label="$f_{c1}$")
     a.plot(t[live], ser.f_c[live, 1], "--", label="$f_{c2}$")
@@ -64,7 +66,11 @@ def quicklook(result: Result, path: str | Path) -> Path:
         status = f"{result.status} at {result.status_time:.3f} s"
     fig.suptitle(f"{s.name}: {s.object.shape}, {result.backend} backend ({status})")
     fig.tight_layout()
+    return fig
+
+
+def quicklook(result: Result, path: str | Path) -> Path:
+    """Writes quicklook_figure(result) to `path` (PNG); returns the path."""
     path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    quicklook_figure(result).savefig(path, dpi=110)
     return path
