@@ -5,7 +5,9 @@ the paper's non-equilibrium start, and kept through the γ_s transition."""
 import numpy as np
 import pytest
 
-from drake_pinch.metrics import series
+from drake_pinch.metrics import series, summarize
+
+pytestmark = pytest.mark.slow  # 5 s hydroelastic runs
 
 
 def _check(result, angle_tol_deg, parallel_tol_deg, force_tol=0.02, speed_tol=1e-3):
@@ -28,7 +30,8 @@ def test_parallel_object_reaches_the_equilibrium(case, gamma_deg):
     ser = _check(r, angle_tol_deg=0.2, parallel_tol_deg=0.1)
     # Parallel faces (φ0 = 0): φ2 - φ1 → γ_s itself (Remark 3).
     assert np.degrees(ser.rel[-1]) == pytest.approx(gamma_deg, abs=0.2)
-    assert r.summary["equilibrium_ok"], r.summary["equilibrium"]
+    summary = summarize(r)
+    assert summary["equilibrium_ok"], summary["equilibrium"]
 
 
 def test_parallel_object_transition_keeps_the_grasp(case):
@@ -38,7 +41,7 @@ def test_parallel_object_transition_keeps_the_grasp(case):
     assert np.degrees(r.gamma[np.searchsorted(r.t, 1.9)]) == pytest.approx(90.0)
     # The tips stayed pressed on their faces all along, and the force angles stayed bounded.
     assert np.all(ser.dx[1:] > 0.5e-3)
-    fa = r.summary["max_force_angle_deg"]
+    fa = summarize(r)["max_force_angle_deg"]
     assert np.isfinite(fa) and fa < 45.0
 
 
@@ -59,7 +62,7 @@ def test_halfdisk_transition_keeps_the_grasp(case):
     r = case("paper-halfdisk", transition=True)
     ser = _check(r, angle_tol_deg=1.0, parallel_tol_deg=0.5)
     assert np.all(ser.dx[1:] > 0.5e-3)
-    assert np.isfinite(r.summary["max_force_angle_deg"])
+    assert np.isfinite(summarize(r)["max_force_angle_deg"])
 
 
 def test_user_polygon_object(tmp_path):
@@ -82,4 +85,4 @@ def test_user_polygon_object(tmp_path):
     np.testing.assert_array_less(np.abs(ser.f_c[-1] - 4.0), 0.02)
     assert abs(np.degrees(ser.parallelism[-1])) <= 0.1
     np.testing.assert_array_less(np.abs(np.degrees(ser.residual27[-1])), 0.2)
-    assert r.summary["equilibrium_ok"]
+    assert summarize(r)["equilibrium_ok"]

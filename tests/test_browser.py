@@ -1,20 +1,22 @@
-"""Meshcat pages in a real browser: Debian's headless chromium with SwiftShader WebGL.
+"""Meshcat pages in a real browser: Debian's headless chromium with SwiftShader WebGL, driven
+through Selenium WebDriver and Debian's chromedriver (the one built with that chromium).
 
-- A `drake-pinch run --html` recording, opened from file:// after its Meshcat server is gone, with
-  chromium's own --screenshot (and --virtual-time-budget to let the page and its animation run).
-- The live page of a running view, driven over the Chrome DevTools Protocol on a pipe
-  (--remote-debugging-pipe): --dump-dom and --virtual-time-budget cannot be used there, since
-  virtual time never runs out while the page's websocket to Meshcat is open. The test reads the
-  controls from the DOM, takes a screenshot, moves the γ_s slider and clicks Reset and Stop.
+- A `drake-pinch run --html` recording, opened from file:// after its Meshcat server is gone:
+  the scene is drawn, and the animation's first and last frames differ.
+- PinchScene's own drawing (as on a backend without a SceneGraph), from a static page.
+- The live page of a running view: the test reads the controls from the DOM, takes a
+  screenshot, moves the γ_s slider and clicks Reset and Stop.
 
-chromium is required (CI installs it: apt-get install -y chromium); without it these tests fail.
+chromium and chromedriver are required (CI installs them: apt-get install -y chromium
+chromium-driver); without them these tests fail. Selenium is given chromedriver's path, so its
+Selenium Manager never runs (it would try to download a driver; this machine has no internet).
 """
 
 import base64
 import json
 import os
 import re
-import select
+import shutil
 import subprocess
 import sys
 import threading
@@ -28,10 +30,12 @@ from drake_pinch.scenario import load_scenario
 from drake_pinch.view import FD_SLIDER, GAMMA_SLIDER, RESET_BUTTON, STOP_BUTTON, run_view
 from drake_pinch.visualize import start_meshcat
 
+pytestmark = [pytest.mark.browser, pytest.mark.slow]
+
 CHROMIUM = os.environ.get("DRAKE_PINCH_CHROMIUM", "/usr/bin/chromium")
 # WebGL without a GPU: ANGLE on SwiftShader. This machine has no internet: no background
 # requests, no component updates, no first-run work; a fresh profile for every run.
-FLAGS = ["--headless", "--no-sandbox", "--enable-unsafe-swiftshader", "--use-gl=angle",
+FLAGS = ["--headless=new", "--no-sandbox", "--enable-unsafe-swiftshader", "--use-gl=angle",
          "--use-angle=swiftshader", "--disable-background-networking",
          "--disable-component-update", "--disable-sync", "--no-first-run",
          "--disable-default-apps", "--hide-scrollbars", "--mute-audio"]
@@ -43,6 +47,14 @@ def _chromium() -> str:
         pytest.fail(f"chromium is not installed at {CHROMIUM}: these tests need it "
                     "(apt-get install -y chromium; or set DRAKE_PINCH_CHROMIUM)")
     return CHROMIUM
+
+
+def _chromedriver() -> str:
+    path = os.environ.get("DRAKE_PINCH_CHROMEDRIVER") or shutil.which("chromedriver")
+    if not path:
+        pytest.fail("chromedriver is not on PATH: these tests need it (apt-get install -y "
+                    "chromium-driver; or set DRAKE_PINCH_CHROMEDRIVER)")
+    return path
 
 
 def _pixels(png: bytes | Path) -> np.ndarray:
@@ -67,24 +79,6 @@ def _assert_scene_drawn(img: np.ndarray) -> None:
     assert orange > 0.002, f"tip colour on {100 * orange:.2f} % of the pixels"
 
 
-def _screenshot_file(url: str, out: Path, tmp: Path, budget_ms: int) -> np.ndarray:
-    # Headless chromium's virtual-time screenshot occasionally hangs on a loaded machine (seen
-    # once in CI: 60 s on a 1 s budget); a second try with a fresh profile is not a retry of
-    # the assertion, only of the browser start.
-    for attempt in range(2):
-        cmd = [_chromium(), *FLAGS, f"--user-data-dir={tmp / f'profile{attempt}'}",
-               f"--window-size={WIDTH},{HEIGHT}", f"--virtual-time-budget={budget_ms}",
-               "--run-all-compositor-stages-before-draw", f"--screenshot={out}", url]
-        try:
-            p = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
-            break
-        except subprocess.TimeoutExpired:
-            if attempt == 1:
-                raise
-    assert out.is_file(), f"chromium wrote no screenshot (rc {p.returncode}): {p.stderr[-2000:]}"
-    return _pixels(out)
-
-
 def _recorded_commands(html: str) -> bytes:
     """The Meshcat commands StaticHtml embeds (base64 msgpack), concatenated."""
     chunks = re.findall(r"data:application/octet-binary;base64,([A-Za-z0-9+/=]+)", html)
@@ -92,7 +86,7 @@ def _recorded_commands(html: str) -> bytes:
 
 
 def test_recording_html_plays_from_disk(tmp_path):
-    _chromium()  # fail before simulating when chromium is missing
+    _chromium(), _chromedriver()  # fail before simulating when either is missing
     html = tmp_path / "rec.html"
     p = subprocess.run(
         [sys.executable, "-m", "drake_pinch.cli", "run", "paper-parallel", "--duration", "1",
@@ -108,24 +102,24 @@ def test_recording_html_plays_from_disk(tmp_path):
                  b"/drake/pinch/contact_forces/tip1"):
         assert path in commands.split(b"set_animation", 1)[1], path
     # The run's Meshcat server has exited with its process: the page plays from disk alone.
-    _assert_scene_drawn(_screenshot_file(html.as_uri(), tmp_path / "rec.png", tmp_path, 3000))
     # The animation: 1 s long; its first and last frames differ (the fingers start at
-    # φ2 - φ1 = 95° and turn the object until φ2 - φ1 = γ_s = 0). Headless virtual time does not
-    # drive three.js animations reliably, so seek the frames over the DevTools protocol.
-    cdp = _Cdp(_chromium(), tmp_path / "profile-cdp")
+    # φ2 - φ1 = 95° and turn the object until φ2 - φ1 = γ_s = 0): seek them and compare.
+    browser = _Browser(tmp_path / "profile")
     try:
-        cdp.open(html.as_uri())
-        duration = cdp.wait_js("window.viewer && viewer.animator.duration")
+        browser.open(html.as_uri())
+        duration = browser.wait_js("window.viewer && viewer.animator.duration")
         assert duration == pytest.approx(1.0, abs=0.05)
+        time.sleep(1.0)  # a few animation frames: the viewer renders when dirty
+        _assert_scene_drawn(_pixels(browser.screenshot()))
         frames = []
         for t in (0.0, duration):
-            cdp.js(f"viewer.animator.pause(), viewer.animator.seek({t}), true")
-            time.sleep(0.5)  # a few animation frames: the viewer renders when dirty
+            browser.js(f"viewer.animator.pause(), viewer.animator.seek({t}), true")
+            time.sleep(0.5)
             png = tmp_path / f"frame-{t:.2f}.png"
-            png.write_bytes(cdp.screenshot())
+            png.write_bytes(browser.screenshot())
             frames.append(_pixels(png))
     finally:
-        cdp.close()
+        browser.close()
     for img in frames:
         _assert_scene_drawn(img)
     moved = np.mean(np.any(np.abs(frames[0] - frames[1]) > 40, axis=2))
@@ -142,7 +136,7 @@ def test_scene_drawn_without_scene_graph(tmp_path):
     from drake_pinch.profiles import profile_for
     from drake_pinch.visualize import PinchScene
 
-    _chromium()
+    _chromium(), _chromedriver()
     s = load_scenario("paper-trapezoid")
     q, xo = pose_for_depths(s, [0.004, 0.004])
     profile = profile_for(s.object)
@@ -172,76 +166,32 @@ def test_scene_drawn_without_scene_graph(tmp_path):
         assert meshcat.HasPath(f"/drake/pinch/{path}"), path
     html = tmp_path / "scene.html"
     html.write_text(meshcat.StaticHtml(), encoding="utf-8")
-    _assert_scene_drawn(_screenshot_file(html.as_uri(), tmp_path / "scene.png", tmp_path, 1000))
+    _assert_scene_drawn(_screenshot_page(html.as_uri(), tmp_path))
 
 
-class _Cdp:
-    """A chromium driven over the DevTools protocol on a pipe (fds 3 and 4 of the child)."""
+class _Browser:
+    """A headless chromium under Selenium, with a fresh profile in `profile`."""
 
-    def __init__(self, chromium: str, profile: Path):
-        import fcntl
+    def __init__(self, profile: Path):
+        from selenium import webdriver
+        from selenium.webdriver.chrome.service import Service
 
-        to_r, to_w = os.pipe()
-        from_r, from_w = os.pipe()
-        # Above fd 4, so that dup2 onto 3 and 4 in the child cannot clobber one another.
-        child_in = fcntl.fcntl(to_r, fcntl.F_DUPFD_CLOEXEC, 10)
-        child_out = fcntl.fcntl(from_w, fcntl.F_DUPFD_CLOEXEC, 10)
-
-        def fds():
-            os.dup2(child_in, 3)
-            os.dup2(child_out, 4)
-
-        self.proc = subprocess.Popen(
-            [chromium, *FLAGS, f"--user-data-dir={profile}", "--remote-debugging-pipe",
-             f"--window-size={WIDTH},{HEIGHT}", "about:blank"],
-            preexec_fn=fds, close_fds=False, stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL)
-        for fd in (to_r, from_w, child_in, child_out):
-            os.close(fd)
-        self._w, self._r = to_w, from_r
-        self._buf = b""
-        self._id = 0
-        self.session = None
-
-    def _next(self, deadline: float) -> dict:
-        while b"\0" not in self._buf:
-            left = deadline - time.monotonic()
-            if left <= 0 or not select.select([self._r], [], [], left)[0]:
-                raise TimeoutError("chromium did not answer")
-            data = os.read(self._r, 1 << 20)
-            if not data:
-                raise RuntimeError("chromium closed the DevTools pipe")
-            self._buf += data
-        msg, self._buf = self._buf.split(b"\0", 1)
-        return json.loads(msg)
-
-    def send(self, method: str, params: dict | None = None, timeout: float = 20.0) -> dict:
-        self._id += 1
-        msg = {"id": self._id, "method": method, "params": params or {}}
-        if self.session:
-            msg["sessionId"] = self.session
-        os.write(self._w, json.dumps(msg).encode() + b"\0")
-        deadline = time.monotonic() + timeout
-        while True:
-            reply = self._next(deadline)
-            if reply.get("id") == self._id:
-                if "error" in reply:
-                    raise RuntimeError(f"{method}: {reply['error']}")
-                return reply.get("result", {})
+        options = webdriver.ChromeOptions()
+        options.binary_location = _chromium()
+        for flag in (*FLAGS, f"--user-data-dir={profile}", f"--window-size={WIDTH},{HEIGHT}"):
+            options.add_argument(flag)
+        self.driver = webdriver.Chrome(service=Service(executable_path=_chromedriver()),
+                                       options=options)
+        self.driver.set_script_timeout(20)
+        # The page's viewport, not the window, is WIDTH × HEIGHT (as a screenshot sees it).
+        self.driver.execute_cdp_cmd("Emulation.setDeviceMetricsOverride", {
+            "width": WIDTH, "height": HEIGHT, "deviceScaleFactor": 1, "mobile": False})
 
     def open(self, url: str) -> None:
-        target = self.send("Target.createTarget", {"url": "about:blank"})["targetId"]
-        self.session = self.send("Target.attachToTarget",
-                                 {"targetId": target, "flatten": True})["sessionId"]
-        self.send("Emulation.setDeviceMetricsOverride",
-                  {"width": WIDTH, "height": HEIGHT, "deviceScaleFactor": 1, "mobile": False})
-        self.send("Page.navigate", {"url": url})
+        self.driver.get(url)
 
     def js(self, expression: str):
-        r = self.send("Runtime.evaluate", {"expression": expression, "returnByValue": True})
-        if "exceptionDetails" in r:
-            raise RuntimeError(f"{expression}: {r['exceptionDetails']}")
-        return r["result"].get("value")
+        return self.driver.execute_script(f"return ({expression});")
 
     def wait_js(self, expression: str, timeout: float = 30.0):
         deadline = time.monotonic() + timeout
@@ -253,20 +203,23 @@ class _Cdp:
         raise TimeoutError(f"never true: {expression}")
 
     def screenshot(self) -> bytes:
-        return base64.b64decode(self.send("Page.captureScreenshot", {"format": "png"})["data"])
+        return self.driver.get_screenshot_as_png()
 
     def close(self) -> None:
-        try:
-            self.send("Browser.close", timeout=5)
-        except Exception:
-            pass
-        try:
-            self.proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            self.proc.kill()
-            self.proc.wait()
-        os.close(self._w)
-        os.close(self._r)
+        self.driver.quit()
+
+
+def _screenshot_page(url: str, tmp: Path, wait_js: str = "!!window.viewer") -> np.ndarray:
+    """Opens `url`, waits until `wait_js` holds and a second of frames has been drawn, and
+    returns the screenshot's pixels."""
+    browser = _Browser(tmp / "profile-shot")
+    try:
+        browser.open(url)
+        browser.wait_js(wait_js)
+        time.sleep(1.0)  # the viewer renders on animation frames: let a few pass
+        return _pixels(browser.screenshot())
+    finally:
+        browser.close()
 
 
 LABELS_JS = "[...document.querySelectorAll('.property-name')].map(e => e.textContent)"
@@ -279,7 +232,7 @@ def _click_js(label: str) -> str:
 
 
 def test_live_view_page_has_working_controls(tmp_path):
-    chromium = _chromium()
+    _chromium(), _chromedriver()
     meshcat = start_meshcat()
     seen = {"gamma": [], "times": []}
     report = {}
@@ -288,28 +241,30 @@ def test_live_view_page_has_working_controls(tmp_path):
     url = meshcat.web_url()  # Meshcat may only be called from the thread that made it
 
     def browser():
-        cdp = _Cdp(chromium, tmp_path / "profile")
+        browser = None
         try:
-            cdp.open(url)
-            cdp.wait_js(f"{LABELS_JS}.includes({json.dumps(STOP_BUTTON)})")
-            report["labels"] = cdp.js(LABELS_JS)
-            cdp.js("document.querySelector('.close-button').click(), true")  # Open Controls
-            cdp.wait_js("document.querySelector('.dg.main:not(.closed)') !== null")
+            browser = _Browser(tmp_path / "profile")
+            browser.open(url)
+            browser.wait_js(f"{LABELS_JS}.includes({json.dumps(STOP_BUTTON)})")
+            report["labels"] = browser.js(LABELS_JS)
+            browser.js("document.querySelector('.close-button').click(), true")  # Open Controls
+            browser.wait_js("document.querySelector('.dg.main:not(.closed)') !== null")
             time.sleep(1.0)  # let the scene arrive and render
-            report["png"] = cdp.screenshot()
+            report["png"] = browser.screenshot()
             # Move the γ_s slider as a user would (dat.GUI calls Meshcat back on change).
-            cdp.js(f"viewer.gui_controllers[{json.dumps(GAMMA_SLIDER)}].setValue(30), true")
+            browser.js(f"viewer.gui_controllers[{json.dumps(GAMMA_SLIDER)}].setValue(30), true")
             _wait(lambda: seen["gamma"] and abs(seen["gamma"][-1] - np.radians(30)) < 1e-9)
             t_before = seen["times"][-1]
-            cdp.js(_click_js(RESET_BUTTON))
+            browser.js(_click_js(RESET_BUTTON))
             _wait(lambda: seen["times"][-1] < t_before)
             n = steps["n"]
             _wait(lambda: steps["n"] > n + 2)  # running again after the reset
-            cdp.js(_click_js(STOP_BUTTON))
+            browser.js(_click_js(STOP_BUTTON))
         except BaseException as e:  # reported by the test below
             report["error"] = repr(e)
         finally:
-            cdp.close()
+            if browser is not None:
+                browser.close()
 
     def on_step(pd, context):
         c = pd.controller

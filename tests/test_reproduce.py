@@ -3,14 +3,26 @@ Figs. 5-16): every figure and both tables are written, from real runs."""
 
 import csv
 
+import pytest
+
 from drake_pinch.cli import main
 
+pytestmark = pytest.mark.slow  # two 20 s rolling runs
 
-def test_reproduce_writes_the_figures_and_tables(tmp_path, capsys):
+
+def test_reproduce_writes_the_figures_and_tables(tmp_path, capsys, monkeypatch):
+    from drake_pinch.result import Result
+
+    loads = []  # Result.load calls in this process (the cases run in spawned workers)
+    original = Result.load
+    monkeypatch.setattr(Result, "load", staticmethod(lambda d: loads.append(d) or original(d)))
     out = tmp_path / "repro"
     code = main(["reproduce", "--backend", "rolling", "--out", str(out), "--jobs", "2",
                  "--only", "halfdisk-gamma0-rolling", "halfdisk-transition-rolling"])
     assert code == 0, capsys.readouterr().err
+    # The figures and tables load each case once (the tables read summary.json alone).
+    assert sorted(p.name for p in loads) == ["halfdisk-gamma0-rolling",
+                                             "halfdisk-transition-rolling"]
     for stem in ("fig02_configurations_rolling", "fig03_ellipses_rolling", "fig04_alpha",
                  "fig05_velocities", "fig06_errors", "fig07_lines", "fig08_grasping_force",
                  "fig09_angles", "fig10_force_angles", "fig11_deformation",

@@ -29,6 +29,7 @@ def _controller_inputs(pd, context):
     return c.GetInputPort("gamma_s").Eval(cc)[0], c.GetInputPort("f_d").Eval(cc)[0]
 
 
+@pytest.mark.slow  # 2.8 s simulated at real time
 def test_gamma_slider_steers_relative_orientation(meshcat):
     s = load_scenario("paper-parallel")
     assert s.simulation.backend == "hydroelastic"

@@ -1,0 +1,126 @@
+"""The package's import graph has no cycle, and importing a module leaves matplotlib alone.
+
+Every `import` and `from ... import` of a drake_pinch module counts as an edge, wherever it
+stands: a function-local import only defers a circle to run time, it is still one in the design
+(data flows one way: scenario → backends/sim → result → metrics → figures → reproduce/cli).
+"""
+
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+import drake_pinch
+
+PACKAGE = Path(drake_pinch.__file__).parent
+
+
+def _module_name(path: Path) -> str:
+    parts = path.relative_to(PACKAGE.parent).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _modules() -> dict[str, Path]:
+    return {_module_name(p): p for p in sorted(PACKAGE.rglob("*.py"))}
+
+
+def _resolve(node: ast.ImportFrom, module: str, is_package: bool) -> str:
+    if node.level == 0:
+        return node.module or ""
+    base = module.split(".")
+    base = base if is_package else base[:-1]
+    base = base[: len(base) - (node.level - 1)]
+    return ".".join(base + ([node.module] if node.module else []))
+
+
+def import_graph() -> dict[str, set[str]]:
+    """{module: the drake_pinch modules it imports}, from every import statement in its AST
+    (module level, in functions, under `if`)."""
+    modules = _modules()
+    graph = {m: set() for m in modules}
+    for module, path in modules.items():
+        is_package = path.name == "__init__.py"
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            targets = []
+            if isinstance(node, ast.Import):
+                targets = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                base = _resolve(node, module, is_package)
+                # `from . import x` may name a submodule x or a name defined in the package.
+                targets = [f"{base}.{a.name}" if f"{base}.{a.name}" in modules else base
+                           for a in node.names]
+            for t in targets:
+                while t and t not in modules:  # `import a.b.c` of a name inside a module
+                    t = t.rpartition(".")[0]
+                if t and t != module and t.split(".")[0] == "drake_pinch":
+                    graph[module].add(t)
+    return graph
+
+
+def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """Each strongly connected component with more than one module (Tarjan)."""
+    index, low, stack, on, out = {}, {}, [], set(), []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on.add(v)
+        for w in sorted(graph[v]):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(comp))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return out
+
+
+def test_the_graph_sees_every_kind_of_import():
+    g = import_graph()
+    assert "drake_pinch.backends" in g["drake_pinch.metrics"]  # from .backends import ...
+    assert "drake_pinch.backends" in g["drake_pinch.backends.rolling"]  # from . import ...
+    assert "drake_pinch.profiles" in g["drake_pinch.backends.rolling"]  # from ..profiles
+    assert "drake_pinch.sim" in g["drake_pinch.cli"]  # inside a function
+    assert "drake_pinch.paper_figures" in g["drake_pinch.reproduce"]
+    # And the search finds a circle when there is one.
+    assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+
+
+def test_no_import_circle():
+    g = import_graph()
+    assert not _cycles(g), _cycles(g)
+    # The two circles this design removed: Result computes no summary, figures load nothing.
+    assert "drake_pinch.metrics" not in g["drake_pinch.result"]
+    assert "drake_pinch.reproduce" not in g["drake_pinch.paper_figures"]
+
+
+def test_importing_modules_sets_no_matplotlib_backend():
+    """Every module imports without pyplot and without matplotlib.use: figures are drawn on
+    matplotlib.figure.Figure, and the caller keeps its backend."""
+    names = sorted(_modules())
+    code = (
+        "import sys, matplotlib\n"
+        "calls = []\n"
+        "matplotlib.use = lambda *a, **k: calls.append(a)\n"
+        f"for name in {names!r}:\n"
+        "    __import__(name)\n"
+        "assert not calls, calls\n"
+        "assert 'matplotlib.pyplot' not in sys.modules, 'pyplot imported'\n"
+        "print('ok')\n")
+    env = {k: v for k, v in __import__("os").environ.items() if k != "MPLBACKEND"}
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
+                       timeout=300)
+    assert p.returncode == 0 and p.stdout.strip() == "ok", p.stderr[-3000:]
