@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import csv
 import multiprocessing as mp
-import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -85,11 +84,17 @@ def _run_one(case: Case, out_dir: str, html: bool) -> tuple[str, str, float]:
     return case.name, result.status, time.perf_counter() - t0
 
 
+_BAR = {}
+
+
 def _progress(done: int, total: int, t0: float, last: str) -> None:
-    n = int(30 * done / total)
-    sys.stderr.write(f"\r  [{'#' * n}{'.' * (30 - n)}] {done}/{total} cases, "
-                     f"{time.perf_counter() - t0:6.1f} s  {last[:40]:40s}")
-    sys.stderr.flush()
+    from .progress import Progress  # tqdm; no carriage returns off a terminal
+
+    if done == 0 or "bar" not in _BAR:
+        _BAR["bar"] = Progress(total, "  ", "cases")
+    _BAR["bar"].update_to(done, last[:40])
+    if done >= total:
+        _BAR.pop("bar").close()
 
 
 def run_cases(todo: list[Case], out: Path, jobs: int, html: bool = False) -> dict[str, str]:
@@ -113,18 +118,19 @@ def run_cases(todo: list[Case], out: Path, jobs: int, html: bool = False) -> dic
                     name, status = c.name, f"failed: {str(e).strip().splitlines()[0]}"
                 statuses[name] = status
                 _progress(k, len(todo), t0, f"{name}: {status}")
-    sys.stderr.write("\n")
     return statuses
 
 
 def reproduce(out: Path, backends, jobs: int, html: bool = False, only=None) -> dict:
-    """Runs every case (or those whose name contains one of `only`), then writes the figures
+    """Runs every case (or those named in `only`, whole names), then writes the figures
     and summary tables. Returns {case name: status}."""
     out.mkdir(parents=True, exist_ok=True)
-    todo = [c for c in cases(backends) if not only or any(o in c.name for o in only)]
-    if not todo:
-        raise ValueError(f"--only {' '.join(only)} matches no case; cases are named like "
-                         f"{cases(backends)[0].name}")
+    names = [c.name for c in cases(backends)]
+    unknown = [o for o in only or () if o not in names]
+    if unknown:  # whole names only: a substring would silently pick more or fewer cases
+        raise ValueError(f"--only: no case named {', '.join(repr(o) for o in unknown)}; "
+                         f"the cases are {', '.join(names)}")
+    todo = [c for c in cases(backends) if not only or c.name in only]
     statuses = run_cases(todo, out, jobs, html)
     from .figures import write_all
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import sys
 import time
 from dataclasses import dataclass, field
 
@@ -185,12 +184,13 @@ class _Monitor:
         return EventStatus.Succeeded()
 
     def _print(self, t, wall, end=""):
-        T = self.s.simulation.duration
-        n = int(30 * min(t / T, 1.0))
-        rtf = t / wall if wall > 0 else 0.0
-        sys.stderr.write(f"\r  [{'#' * n}{'.' * (30 - n)}] {t:6.2f}/{T:.2f} s simulated, "
-                         f"{wall:6.1f} s wall, {rtf:5.2f}x real time{end}")
-        sys.stderr.flush()
+        from .progress import Progress  # tqdm; no carriage returns off a terminal
+
+        if getattr(self, "_bar", None) is None:
+            self._bar = Progress(self.s.simulation.duration, "  ", "s simulated")
+        self._bar.update_to(t, f"{t / wall if wall > 0 else 0.0:.2f}x real time")
+        if end:
+            self._bar.close()
 
 
 def simulate(scenario: Scenario, meshcat=None, progress: bool | None = None,
