@@ -7,13 +7,17 @@ A scenario file holds any subset of the fields below; the rest take the paper's 
 
 import dataclasses
 import math
+import types
+import typing
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
+import yaml
 from pydrake.common.yaml import yaml_load_data, yaml_load_typed
 
 from .profiles import profile_for
+from .text import printable
 
 SHAPES = ("parallel", "trapezoid", "halfdisk", "disk", "polygon")
 BACKENDS = ("hydroelastic", "rolling")
@@ -128,8 +132,60 @@ class Scenario:
 
 
 # ----------------------------------------------------------------------------------------------
-_SECTIONS = {c.__name__: c for c in (Fingers, Tips, ObjectSpec, Gamma, Controller, Initial,
-                                     Simulation)}
+#: Cost bounds (validate refuses more unless force=True; `drake-pinch run --force`).
+#: 5e7 plant steps: ~2.3 days at the measured ~250 hydroelastic steps per wall second.
+MAX_PLANT_STEPS = 5e7
+#: 5e6 logged samples: ~40 doubles per sample over all loggers, ~1.6 GB (Drake's logs grow by
+#: doubling, so up to twice that while running).
+MAX_LOG_SAMPLES = 5e6
+#: Tetrahedra of one soft tip's mesh: 8**7 ≈ 2.1e6 (refinement level 6, see tip_tetrahedra),
+#: 1/64 of level 8 (Drake's cap, 1.3e8), which took 3.4 GB: ~55 MB.
+MAX_TIP_TETRAHEDRA = 8**7
+#: The rolling backend's step is error-controlled, not time_step: its stiff joint damping
+#: keeps the step below ~1 ms, so duration / 1 ms is a lower bound on its steps.
+ROLLING_STEP_BOUND = 1e-3
+
+
+def tip_tetrahedra(radius: float, resolution_hint: float) -> int:
+    """Estimated tetrahedra in Drake's mesh of a compliant-hydroelastic sphere.
+
+    Drake meshes a soft sphere by refining an octahedron of 8 tetrahedra L times, each time
+    splitting every tetrahedron into 8 (the dense strategy, interior vertices included), so it
+    has 8**(L + 1) tetrahedra. L is the smallest level whose equator chords (4·2**L of them)
+    are no longer than the hint e: L = ceil(log2(π / asin(e / 2r))) - 2, at least 0, capped
+    at 8 (Drake's geometry/proximity/make_sphere_mesh.h). r = 10 mm, e = 2.5 mm: L = 3, 4096.
+    """
+    e = min(resolution_hint, 2 * radius)
+    level = math.ceil(math.log2(math.pi / math.asin(e / (2 * radius)))) - 2
+    return 8 ** (min(max(level, 0), 8) + 1)
+
+
+def _check_cost(s: Scenario) -> None:
+    """Refuses a scenario whose run would take absurd time or memory (the limits above)."""
+    m = s.simulation
+    hint = " (or rerun with --force)"
+    if m.backend == "hydroelastic":
+        steps, how = m.duration / m.time_step, "simulation.duration / simulation.time_step"
+    else:
+        steps = m.duration / ROLLING_STEP_BOUND
+        how = f"simulation.duration / {ROLLING_STEP_BOUND:g} s (the rolling backend's step)"
+    if steps > MAX_PLANT_STEPS:
+        raise ScenarioError(f"{how} = {steps:.3g} plant steps, more than the limit of "
+                            f"{MAX_PLANT_STEPS:.0e}: shorten the run or lengthen the step{hint}")
+    period = max(m.log_period, m.time_step) if m.backend == "hydroelastic" else m.log_period
+    samples = m.duration / period
+    if samples > MAX_LOG_SAMPLES:
+        raise ScenarioError(
+            f"simulation.duration / simulation.log_period = {samples:.3g} logged samples, more "
+            f"than the limit of {MAX_LOG_SAMPLES:.0e}: lengthen the log period{hint}")
+    if m.backend == "hydroelastic":
+        n = tip_tetrahedra(s.tips.radius, s.tips.resolution_hint)
+        if n > MAX_TIP_TETRAHEDRA:
+            smallest = 2 * s.tips.radius * math.sin(math.pi / 2**8)  # level 6
+            raise ScenarioError(
+                f"tips.resolution_hint {s.tips.resolution_hint:g} m meshes each tip with "
+                f"~{n:.2g} tetrahedra, more than the limit of {MAX_TIP_TETRAHEDRA:.2g}: use "
+                f"at least {smallest:.3g} m for tips.radius {s.tips.radius:g} m{hint}")
 
 
 def preset_names() -> list[str]:
@@ -137,24 +193,138 @@ def preset_names() -> list[str]:
     return sorted(p.name[:-5] for p in pkg.iterdir() if p.name.endswith(".yaml"))
 
 
-def _unknown_fields(data, schema, path: str) -> None:
-    """Raises ScenarioError naming the first field (with its path) the schema does not know."""
-    if not isinstance(data, dict):
+def _struct_fields(schema) -> dict | None:
+    """{field name: type} of a dataclass or a pydrake config struct (``__fields__``), else
+    None. Every schema walk below goes through this, so new fields and embedded Drake configs
+    (SimulatorConfig, MultibodyPlantConfig) are checked without naming them."""
+    if isinstance(schema, type) and dataclasses.is_dataclass(schema):
+        return typing.get_type_hints(schema)
+    fields = getattr(schema, "__fields__", None)
+    if isinstance(schema, type) and fields is not None:
+        return {f.name: f.type for f in fields}
+    return None
+
+
+def _show(value) -> str:
+    """A value as a message quotes it: short, and with control characters escaped."""
+    if isinstance(value, dict):
+        return "a mapping"
+    if isinstance(value, list):
+        return "a list"
+    text = repr(value)
+    return printable(text if len(text) <= 60 else text[:57] + "...")
+
+
+def _is_number_text(value: str, kind) -> bool:
+    try:  # yaml_load_typed converts numeric text with Python's parsers (YAML 1.1 reads 1e-3
+        kind(value)  # as a string), so the check accepts what it will accept
+    except ValueError:
+        return False
+    return True
+
+
+def _check_types(value, schema, path: str) -> None:
+    """Checks the raw YAML `value` against the type `schema` before yaml_load_typed sees it,
+    so that a wrong type is reported with its field path and the type expected; raises
+    ScenarioError. Unknown fields are reported with the fields allowed there."""
+    origin = typing.get_origin(schema)
+    if origin in (typing.Union, types.UnionType):
+        args = typing.get_args(schema)
+        if value is None and type(None) in args:
+            return
+        others = [a for a in args if a is not type(None)]
+        if len(others) == 1:
+            _check_types(value, others[0], path)
+        return  # a real sum type: yaml_load_typed decides
+    if origin is list:
+        if not isinstance(value, list):
+            raise ScenarioError(f"{path} must be a list, got {_show(value)}")
+        (item,) = typing.get_args(schema) or (typing.Any,)
+        for i, v in enumerate(value):
+            _check_types(v, item, f"{path}[{i}]")
         return
-    fields = {f.name: f for f in dataclasses.fields(schema)}
-    for key, value in data.items():
-        where = f"{path}.{key}" if path else key
-        if key not in fields:
-            raise ScenarioError(
-                f"unknown field '{where}'; allowed here: {', '.join(sorted(fields))}"
-            )
-        target = fields[key].type if fields[key].type in _SECTIONS.values() else None
-        if target is not None:
-            _unknown_fields(value, target, where)
+    fields = _struct_fields(schema)
+    if fields is not None:
+        if not isinstance(value, dict):
+            raise ScenarioError(f"{path or 'the scenario'} must be a mapping of fields, got "
+                                f"{_show(value)}")
+        if "_tag" in value:
+            raise ScenarioError(f"{path or 'the scenario'}: YAML tag {_show(value['_tag'])} "
+                                "is not allowed here")
+        for key, v in value.items():
+            where = f"{path}.{key}" if path else str(key)
+            if key not in fields:
+                raise ScenarioError(f"unknown field '{printable(where)}'; allowed here: "
+                                    f"{', '.join(sorted(fields))}")
+            _check_types(v, fields[key], where)
+        return
+    ok = {
+        float: lambda v: (isinstance(v, (int, float)) and not isinstance(v, bool))
+        or (isinstance(v, str) and _is_number_text(v, float)),
+        int: lambda v: (isinstance(v, int) and not isinstance(v, bool))
+        or (isinstance(v, float) and v.is_integer())
+        or (isinstance(v, str) and _is_number_text(v, int)),
+        bool: lambda v: isinstance(v, bool) or v in ("true", "false"),
+        str: lambda v: isinstance(v, str),
+    }.get(schema)
+    names = {float: "a number", int: "an integer", bool: "true or false", str: "a string"}
+    if ok is not None and not ok(value):
+        raise ScenarioError(f"{path} must be {names[schema]}, got {_show(value)}")
 
 
-def load_scenario(spec: str | Path) -> Scenario:
-    """Loads a preset (by name) or a YAML file and validates it.
+def _check_finite(obj, path: str) -> None:
+    """Every number in the scenario (any depth: dataclasses, pydrake config structs, lists)
+    must be finite; raises ScenarioError naming the first that is not."""
+    if isinstance(obj, bool) or obj is None or isinstance(obj, str):
+        return
+    if isinstance(obj, (int, float)):
+        if not math.isfinite(obj):
+            raise ScenarioError(f"{path} must be a finite number, got {obj}")
+        return
+    if isinstance(obj, (list, tuple)):
+        for i, v in enumerate(obj):
+            _check_finite(v, f"{path}[{i}]")
+        return
+    fields = _struct_fields(type(obj))
+    for name in fields or ():
+        _check_finite(getattr(obj, name), f"{path}.{name}" if path else name)
+
+
+def _duplicate_keys(text: str, where: str) -> None:
+    """Raises ScenarioError on a key given twice in one mapping (PyYAML and Drake keep the last
+    silently). Walks PyYAML's node graph, which is built without constructing any value; an
+    alias is walked once, so a billion-laughs document costs no more than its text."""
+    try:
+        root = yaml.compose(text, Loader=yaml.SafeLoader)
+    except yaml.YAMLError:
+        return  # the raw load reports malformed YAML with its own message
+    seen, todo = set(), [(root, "")]
+    while todo:
+        node, path = todo.pop()
+        if node is None or id(node) in seen:
+            continue
+        seen.add(id(node))
+        if isinstance(node, yaml.MappingNode):
+            first, children = {}, []
+            for key, value in node.value:
+                name = key.value if isinstance(key, yaml.ScalarNode) else None
+                full = f"{path}.{name}" if path else str(name)
+                if name is not None and name != "<<":
+                    line = key.start_mark.line + 1
+                    if name in first:
+                        raise ScenarioError(
+                            f"{where}: duplicate key '{printable(full)}' at line {line} (first "
+                            f"at line {first[name]}); give each field once")
+                    first[name] = line
+                children.append((value, full))
+            todo.extend(reversed(children))
+        elif isinstance(node, yaml.SequenceNode):
+            todo.extend(reversed([(v, f"{path}[{i}]") for i, v in enumerate(node.value)]))
+
+
+def load_scenario(spec: str | Path, force: bool = False) -> Scenario:
+    """Loads a preset (by name) or a YAML file and validates it (see :func:`validate` for
+    `force`).
 
     Raises:
         ScenarioError: with a message naming the file or field and what is allowed.
@@ -165,34 +335,46 @@ def load_scenario(spec: str | Path) -> Scenario:
         where = f"preset '{spec}'"
     else:
         path = Path(spec)
+        shown = printable(spec)
         if path.suffix not in (".yaml", ".yml") and not path.exists():
             raise ScenarioError(
-                f"'{spec}' is neither a preset ({', '.join(preset_names())}) nor a YAML file"
+                f"'{shown}' is neither a preset ({', '.join(preset_names())}) nor a YAML file"
             )
         if not path.is_file():
-            raise ScenarioError(f"scenario file '{spec}' does not exist")
-        text = path.read_text()
-        where = f"file '{spec}'"
-    return parse_scenario(text, where)
+            raise ScenarioError(f"scenario file '{shown}' does not exist")
+        where = f"file '{shown}'"
+        try:
+            data = path.read_bytes()
+        except OSError as e:
+            raise ScenarioError(f"{where} cannot be read: {e.strerror}") from None
+        try:
+            text = data.decode("utf-8-sig")  # a byte-order mark is allowed
+        except UnicodeDecodeError as e:
+            raise ScenarioError(
+                f"{where} is not UTF-8 text: byte 0x{data[e.start]:02x} at offset {e.start}"
+            ) from None
+    return parse_scenario(text, where, force=force)
 
 
-def parse_scenario(text: str, where: str = "scenario") -> Scenario:
+def parse_scenario(text: str, where: str = "scenario", force: bool = False) -> Scenario:
+    """A Scenario from YAML text; an empty or comment-only text is all defaults."""
+    _duplicate_keys(text, where)
     try:
         raw = yaml_load_data(data=text)
     except Exception as e:  # malformed YAML
         first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-        raise ScenarioError(f"{where} is not valid YAML: {first}") from None
-    if raw is None:
-        raw = {}
+        raise ScenarioError(f"{where} is not valid YAML: {printable(first)}") from None
+    if raw is None or raw == {}:  # empty, or only comments (README: left-out fields default)
+        return validate(Scenario(), force=force)
     if not isinstance(raw, dict):
-        raise ScenarioError(f"{where} must be a mapping of fields, got {type(raw).__name__}")
-    _unknown_fields(raw, Scenario, "")
+        raise ScenarioError(f"{where} must be a mapping of fields, got {_show(raw)}")
+    _check_types(raw, Scenario, "")
     try:
         scenario = yaml_load_typed(schema=Scenario, data=text)
-    except Exception as e:
-        raise ScenarioError(f"{where}: {str(e).strip().splitlines()[0]}") from None
-    validate(scenario)
-    return scenario
+    except Exception as e:  # not expected after _check_types; kept one line
+        first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        raise ScenarioError(f"{where}: {printable(first)}") from None
+    return validate(scenario, force=force)
 
 
 def _positive(value: float, name: str) -> None:
@@ -205,8 +387,13 @@ def _list_of(values, n: int, name: str) -> None:
         raise ScenarioError(f"{name} must have {n} entries, got {len(values)}")
 
 
-def validate(s: Scenario) -> Scenario:
-    """Checks every field a run depends on; raises ScenarioError on the first problem."""
+def validate(s: Scenario, force: bool = False) -> Scenario:
+    """Checks every field a run depends on; raises ScenarioError on the first problem.
+
+    Every number at any depth must be finite. With force=False a run that would take absurd
+    time or memory (MAX_PLANT_STEPS, MAX_LOG_SAMPLES, MAX_TIP_TETRAHEDRA) is refused too.
+    """
+    _check_finite(s, "")
     f = s.fingers
     for name, vals in (("masses", f.masses), ("lengths", f.lengths), ("inertias", f.inertias)):
         _list_of(vals, 3, f"fingers.{name}")
@@ -282,6 +469,8 @@ def validate(s: Scenario) -> Scenario:
         )
     if m.time_step > 0.01:
         raise ScenarioError(f"simulation.time_step must be <= 0.01 s, got {m.time_step}")
+    if not force:
+        _check_cost(s)
     return s
 
 
