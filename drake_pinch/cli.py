@@ -4,18 +4,124 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
+import os
+import socket
 import sys
+import tempfile
 from pathlib import Path
+
+from .text import printable, safe_folder_name
 
 EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT, EXIT_RUN_FAILED = 0, 1, 2, 3
 
 
 def _fail(message: str, code: int = EXIT_BAD_INPUT) -> int:
-    print(f"drake-pinch: error: {message}", file=sys.stderr)
+    print(f"drake-pinch: error: {printable(message)}", file=sys.stderr)
     return code
 
 
+# Option checks, all before anything runs: argparse calls these as `type=` and turns the
+# ArgumentTypeError into one line and exit 2 (_Parser.error).
+class _Parser(argparse.ArgumentParser):
+    """argparse with its errors as one line, 'drake-pinch: error: ...', and exit 2 (no usage
+    block), like every other bad input."""
+
+    def error(self, message):
+        self.exit(EXIT_BAD_INPUT, f"drake-pinch: error: {printable(message)}\n")
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a whole number >= 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a whole number >= 1, got {value}")
+    return value
+
+
+def _realtime_rate(text: str) -> float:
+    """> 0, or 0 for 'as fast as possible' (Drake's Simulator: a target rate of 0 means no
+    pacing), finite."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value >= 0):
+        raise argparse.ArgumentTypeError(
+            f"must be a finite number > 0 (simulated seconds per wall-clock second), or 0 for "
+            f"as fast as possible; got {text!r}")
+    return value
+
+
+def _port(text: str) -> int:
+    """A TCP port in 1-65535 that can be opened on localhost now (Meshcat opens it later)."""
+    try:
+        port = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a port number in 1-65535, got {text!r}") \
+            from None
+    if not 1 <= port <= 65535:
+        raise argparse.ArgumentTypeError(f"must be a port number in 1-65535, got {port}")
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # TIME_WAIT is free
+        try:
+            probe.bind(("127.0.0.1", port))
+        except PermissionError:
+            raise argparse.ArgumentTypeError(
+                f"port {port} cannot be opened on localhost: permission denied (ports below "
+                "1024 need administrator rights); leave --port out for the first free one "
+                "from 7000") from None
+        except OSError as e:
+            raise argparse.ArgumentTypeError(
+                f"port {port} cannot be opened on localhost: {e.strerror} (in use by another "
+                "program?); leave --port out for the first free one from 7000") from None
+    return port
+
+
+def _probe_folder(folder: Path, what: str) -> str | None:
+    """Creates, writes and deletes a probe file in `folder`; returns why that failed, or
+    None. Root-proof: it tries, rather than reading permission bits."""
+    try:
+        with tempfile.NamedTemporaryFile(dir=folder, prefix=".drake-pinch-probe-") as fh:
+            fh.write(b"probe")
+            fh.flush()
+    except OSError as e:
+        return f"{what} '{folder}' is not writable: {e.strerror or e}"
+    return None
+
+
+def _html_file(text: str) -> str:
+    """A file that can be written: not a folder, in a folder that exists and is writable."""
+    path = Path(text)
+    if path.is_dir():
+        raise argparse.ArgumentTypeError(f"'{text}' is a folder; give the name of a file")
+    folder = path.parent
+    if not folder.is_dir():
+        raise argparse.ArgumentTypeError(f"the folder of '{text}' does not exist")
+    if path.exists() and not os.access(path, os.W_OK):
+        raise argparse.ArgumentTypeError(f"'{text}' is not writable")
+    why = _probe_folder(folder, "the folder")
+    if why:
+        raise argparse.ArgumentTypeError(f"'{text}': {why}")
+    return text
+
+
+def _output_folder(out: Path, option: str) -> str | None:
+    """Makes `out` (parents too) and probes that files can be written there; returns why
+    not, or None. Called before a run, so that a bad --out does not waste it."""
+    if out.exists() and not out.is_dir():
+        return f"{option} '{out}' is a file, not a folder"
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        return f"{option} '{out}' cannot be used as an output folder: {e.strerror}"
+    return _probe_folder(out, option)
+
+
 def _apply_overrides(s, args):
+    """The command-line overrides, then the whole validation (cost bounds unless --force)."""
     from .scenario import validate
 
     if args.gamma_deg is not None and args.transition:
@@ -34,7 +140,7 @@ def _apply_overrides(s, args):
         s.simulation.time_step = args.time_step
     if args.no_progress:
         s.simulation.progress = False
-    return validate(s)
+    return validate(s, force=getattr(args, "force", False))
 
 
 def cmd_list(args) -> int:
@@ -53,15 +159,23 @@ def cmd_run(args) -> int:
     from .sim import simulate
 
     try:
-        s = _apply_overrides(load_scenario(args.scenario), args)
+        # force=True here: the cost bounds apply to the scenario after the overrides
+        s = _apply_overrides(load_scenario(args.scenario, force=True), args)
     except (ScenarioError, ValueError) as e:
         return _fail(str(e))
-    out = Path(args.out) if args.out else Path("runs") / f"{s.name}-{s.simulation.backend}"
-    try:  # before the run, so that a bad --out does not waste it
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        return _fail(f"--out '{out}' cannot be used as an output folder: {e.strerror}")
-    print(f"drake-pinch: {s.name} ({s.object.shape}, {s.simulation.backend}), "
+    if args.out:
+        out = Path(args.out)
+    else:  # the name is the user's: one folder under runs/, never a path
+        folder, changes = safe_folder_name(f"{s.name}-{s.simulation.backend}")
+        out = Path("runs") / folder
+        if changes:
+            print(f"drake-pinch: the scenario name '{printable(s.name)}' holds "
+                  f"{', '.join(changes)}; writing to '{printable(out)}' (--out picks a folder)",
+                  file=sys.stderr)
+    why = _output_folder(out, "--out")
+    if why:
+        return _fail(why)
+    print(f"drake-pinch: {printable(s.name)} ({s.object.shape}, {s.simulation.backend}), "
           f"{s.simulation.duration:g} s simulated", file=sys.stderr)
     try:
         result = simulate(s, html=args.html)
@@ -70,9 +184,10 @@ def cmd_run(args) -> int:
     result.save(out)
     png = quicklook(result, out / "quicklook.png")
     print(format_report(result.summary))
-    print(f"wrote {out / 'result.npz'}, {out / 'summary.json'}, {png}")
+    print(printable(f"wrote {out / 'result.npz'}, {out / 'summary.json'}, {png}"))
     if args.html:
-        print(f"wrote {args.html} (standalone Meshcat recording: open it in a browser)")
+        print(f"wrote {printable(args.html)} (standalone Meshcat recording: open it in a "
+              "browser)")
     if result.status != "ok":
         return _fail(f"run stopped: {result.status_message} (data up to then kept in {out})",
                      EXIT_RUN_FAILED)
@@ -83,15 +198,20 @@ def cmd_view(args) -> int:
     from .scenario import ScenarioError, load_scenario
 
     try:
-        s = _apply_overrides(load_scenario(args.scenario), args)
+        s = _apply_overrides(load_scenario(args.scenario, force=True), args)
     except (ScenarioError, ValueError) as e:
         return _fail(str(e))
     try:
         from .view import run_view
         from .visualize import start_meshcat
 
-        meshcat = start_meshcat(args.port)
-        print(f"drake-pinch view: {s.name} ({s.object.shape}, {s.simulation.backend}) at "
+        try:
+            meshcat = start_meshcat(args.port)
+        except RuntimeError as e:  # the port was taken between the check and now
+            return _fail(f"Meshcat cannot start on port {args.port}: "
+                         f"{str(e).strip().splitlines()[0]}")
+        print(f"drake-pinch view: {printable(s.name)} ({s.object.shape}, "
+              f"{s.simulation.backend}) at "
               f"{meshcat.web_url()}", flush=True)
         outcome = run_view(s, meshcat, max_time=args.max_time,
                            realtime_rate=args.realtime_rate)
@@ -110,26 +230,27 @@ def cmd_summary(args) -> int:
 
     try:
         r = Result.load(args.dir)
-    except (OSError, KeyError, ValueError) as e:
+    except (OSError, ValueError) as e:  # ResultFileError is a ValueError naming the file
         return _fail(f"cannot read a result from '{args.dir}': {e}")
     print(json.dumps(r.summary, indent=2) if args.json else format_report(r.summary))
     return EXIT_OK
 
 
 def cmd_reproduce(args) -> int:
-    import os
-
     from .reproduce import reproduce
 
     backends = ["hydroelastic", "rolling"] if args.backend == "both" else [args.backend]
     jobs = args.jobs or max(1, os.cpu_count() or 1)
     out = Path(args.out)
+    why = _output_folder(out, "--out")
+    if why:
+        return _fail(why)
     try:
         statuses = reproduce(out, backends, jobs, html=args.html, only=args.only)
     except ValueError as e:
         return _fail(str(e))
     bad = {k: v for k, v in statuses.items() if v != "ok"}
-    print(f"wrote the figures, summary.md and summary.csv to {out}")
+    print(f"wrote the figures, summary.md and summary.csv to {printable(out)}")
     if bad:
         return _fail("cases that did not end ok: " + ", ".join(f"{k} ({v})"
                                                                 for k, v in bad.items()),
@@ -138,10 +259,10 @@ def cmd_reproduce(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    common = argparse.ArgumentParser(add_help=False)
+    common = _Parser(add_help=False)
     common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
                         help="show Python tracebacks on errors")
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="drake-pinch", parents=[common],
         description="Stable pinching with rolling soft tips (Psomopoulou et al., Robotica 2018) "
                     "on Drake.")
@@ -159,7 +280,10 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--time-step", type=float, help="discrete plant time step in seconds")
     r.add_argument("--out", help="output folder (default runs/<scenario>-<backend>)")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
-    r.add_argument("--html", metavar="FILE",
+    r.add_argument("--force", action="store_true",
+                   help="run even when the scenario exceeds the cost bounds (plant steps, "
+                        "logged samples, tip mesh size; see drake_pinch.scenario)")
+    r.add_argument("--html", metavar="FILE", type=_html_file,
                    help="also record the run in Meshcat (on localhost) and write it to FILE as "
                         "a standalone HTML page that plays from disk")
     r.set_defaults(func=cmd_run)
@@ -172,10 +296,10 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--gamma-deg", type=float,
                    help="start the gamma_s slider here (degrees; default the scenario's "
                         "gamma_s at t = 0)")
-    v.add_argument("--port", type=int,
+    v.add_argument("--port", type=_port,
                    help="Meshcat port on localhost (default the first free one from 7000)")
-    v.add_argument("--realtime-rate", type=float, default=1.0,
-                   help="target simulated seconds per wall-clock second (0: as fast as "
+    v.add_argument("--realtime-rate", type=_realtime_rate, default=1.0,
+                   help="target simulated seconds per wall-clock second, > 0 (0: as fast as "
                         "possible; default 1)")
     v.add_argument("--max-time", type=float,
                    help="stop after this many simulated seconds (default: run until Stop "
@@ -187,8 +311,11 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--backend", choices=("rolling", "hydroelastic", "both"),
                     default="rolling", help="plant backend(s) (default rolling, the paper's model)")
     rp.add_argument("--out", default="runs/reproduce", help="output folder")
-    rp.add_argument("--jobs", type=int, help="parallel processes (default: all cores)")
-    rp.add_argument("--only", nargs="+", help="only the cases whose name contains one of these")
+    rp.add_argument("--jobs", type=_positive_int,
+                    help="parallel processes, >= 1 (default: all cores)")
+    rp.add_argument("--only", nargs="+", metavar="CASE",
+                    help="only these cases, by whole name (e.g. halfdisk-gamma0-rolling; "
+                         "shape-gamma<deg>-backend or shape-transition-backend)")
     rp.add_argument("--html", action="store_true", help="also write a Meshcat recording per case")
     rp.set_defaults(func=cmd_reproduce)
 
@@ -206,7 +333,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as e:  # --help, or a bad option (one line printed by _Parser.error)
+        return e.code if isinstance(e.code, int) else EXIT_BAD_INPUT
     try:
         return args.func(args)
     except KeyboardInterrupt:

@@ -190,11 +190,25 @@ def preset_object_files(shape: str) -> tuple[Path, Path | None]:
     )
 
 
+_TEMP_ROOT: list[tempfile.TemporaryDirectory] = []
+
+
+def _temp_dir() -> Path:
+    """A fresh folder for one scenario's generated models, inside one per-process temporary
+    folder that is made on first use and removed when the process ends (TemporaryDirectory's
+    finalizer runs at interpreter exit). A folder per call, because Drake may read a mesh file
+    after parsing (a convex hull is computed on first use)."""
+    if not _TEMP_ROOT:
+        _TEMP_ROOT.append(tempfile.TemporaryDirectory(prefix="drake_pinch_models_"))
+    return Path(tempfile.mkdtemp(dir=_TEMP_ROOT[0].name))
+
+
 def model_sources(s: Scenario) -> dict[str, str]:
     """URL or file path of the finger and object SDF to load for this scenario.
 
     Returns the ``package://`` URLs of the shipped files when the generated text matches them,
-    otherwise writes the generated text to a temporary folder and returns its paths.
+    otherwise writes the generated text to a temporary folder (removed when the process ends)
+    and returns its paths.
     """
     out = {}
     tmp = None
@@ -203,7 +217,7 @@ def model_sources(s: Scenario) -> dict[str, str]:
     if shipped.is_file() and shipped.read_text() == text:
         out["finger"] = f"package://{PACKAGE}/fingers/finger.sdf"
     else:
-        tmp = Path(tempfile.mkdtemp(prefix="drake_pinch_models_"))
+        tmp = _temp_dir()
         (tmp / "finger.sdf").write_text(text)
         out["finger"] = str(tmp / "finger.sdf")
     sdf_file, obj_file = preset_object_files(s.object.shape)
@@ -214,7 +228,7 @@ def model_sources(s: Scenario) -> dict[str, str]:
     if same:
         out["object"] = f"package://{PACKAGE}/objects/{s.object.shape}.sdf"
     else:
-        tmp = tmp or Path(tempfile.mkdtemp(prefix="drake_pinch_models_"))
+        tmp = tmp or _temp_dir()
         (tmp / "object.sdf").write_text(sdf)
         if obj is not None:
             (tmp / f"{s.object.shape}.obj").write_text(obj)

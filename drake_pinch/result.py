@@ -61,21 +61,124 @@ class Result:
 
     @staticmethod
     def load(out_dir: str | Path) -> Result:
+        """Reads a folder written by save.
+
+        Raises:
+            ResultFileError: naming the file, when it is corrupt, truncated or wrong-shaped.
+        """
         out = Path(out_dir)
-        with np.load(out / "result.npz", allow_pickle=False) as z:
-            meta = json.loads(str(z["meta"]))
-            scenario = parse_scenario(str(z["scenario_yaml"]), f"{out}/result.npz")
-            r = Result(scenario=scenario, t=z["t"], finger_state=z["finger_state"],
-                       object_state=z["object_state"], torque=z["torque"], gamma=z["gamma"],
-                       contacts=z["contacts"], energy=z["energy"], **meta)
+        npz = out / "result.npz"
+        try:
+            with np.load(npz, allow_pickle=False) as z:
+                arrays = {k: z[k] for k in z.files}
+        except FileNotFoundError:
+            raise
+        except Exception as e:  # BadZipFile, zlib.error, EOFError, ValueError: truncated
+            raise ResultFileError(npz, f"not a readable npz archive ({_first(e)})") from None
+        meta, scenario_yaml = _check_loaded(npz, arrays)
+        try:
+            # force: a run saved with --force loads again
+            scenario = parse_scenario(scenario_yaml, f"{npz}", force=True)
+        except ValueError as e:
+            raise ResultFileError(npz, f"its scenario is invalid: {e}") from None
+        r = Result(scenario=scenario, **{k: arrays[k] for k in _ARRAYS}, **meta)
         summary = out / "summary.json"
         if summary.is_file():
-            r.summary = json.loads(summary.read_text())
+            from .metrics import summarize
+
+            try:
+                r.summary = json.loads(summary.read_text())
+            except (UnicodeDecodeError, ValueError) as e:
+                raise ResultFileError(summary, f"not valid JSON ({_first(e)})") from None
+            if not isinstance(r.summary, dict):
+                raise ResultFileError(summary, f"holds a JSON {type(r.summary).__name__}, "
+                                      "not an object")
+            # The shape a summary of these time series has: every key, every nesting.
+            bad = _misshapen(_finite(summarize(r)), r.summary, "")
+            if bad:
+                raise ResultFileError(summary, f"{bad}; delete it to recompute it from "
+                                      "result.npz")
         else:  # recompute what the time series hold
             from .metrics import summarize
 
             r.summary = _finite(summarize(r))
         return r
+
+
+class ResultFileError(ValueError):
+    """A saved result that cannot be read: the message names the file and what is wrong."""
+
+    def __init__(self, path, problem: str):
+        super().__init__(f"{path}: {problem}")
+        self.path = Path(path)
+
+
+#: The arrays of result.npz: (name, number of columns or None for 1-D, None for any).
+_ARRAYS = {"t": None, "finger_state": 12, "object_state": 6, "torque": 6, "gamma": None,
+           "contacts": "any", "energy": "any"}
+_META = ("status", "status_time", "status_message", "wall_time_s", "initial_forces")
+
+
+def _first(e: Exception) -> str:
+    text = str(e).strip()
+    return text.splitlines()[0] if text else type(e).__name__
+
+
+def _check_loaded(npz: Path, arrays: dict) -> tuple[dict, str]:
+    """Checks what Result.load read from result.npz: every array present, numeric, with the
+    shape save writes (one row per sample of t), and the metadata a JSON object with the
+    expected keys. Returns (meta, scenario YAML); raises ResultFileError naming the file."""
+    missing = [k for k in (*_ARRAYS, "meta", "scenario_yaml") if k not in arrays]
+    if missing:
+        raise ResultFileError(npz, f"lacks the arrays {', '.join(missing)}")
+    t = arrays["t"]
+    n = len(t) if t.ndim == 1 else -1
+    for name, cols in _ARRAYS.items():
+        a = arrays[name]
+        if a.dtype.kind not in "fiu":
+            raise ResultFileError(npz, f"array '{name}' is not numeric ({a.dtype})")
+        if name == "energy" and a.size == 0:
+            continue  # the hydroelastic backend logs no energy
+        ok = (a.ndim == 1 and a.shape[0] == n) if cols is None else (
+            a.ndim == 2 and a.shape[0] == n and (cols == "any" or a.shape[1] == cols))
+        if not ok:
+            want = "(N,)" if cols is None else f"(N, {'k' if cols == 'any' else cols})"
+            raise ResultFileError(npz, f"array '{name}' has shape {a.shape}, expected {want} "
+                                  f"with N = len(t)")
+    try:
+        meta = json.loads(str(arrays["meta"]))
+    except ValueError as e:
+        raise ResultFileError(npz, f"'meta' is not valid JSON ({_first(e)})") from None
+    if not isinstance(meta, dict) or set(meta) != set(_META):
+        raise ResultFileError(npz, f"'meta' must be a JSON object with the keys "
+                              f"{', '.join(_META)}")
+    if meta["status"] not in STATUSES:
+        raise ResultFileError(npz, f"'meta' status {meta['status']!r} is not one of "
+                              f"{', '.join(STATUSES)}")
+    return meta, str(arrays["scenario_yaml"])
+
+
+def _misshapen(expected, got, path: str) -> str | None:
+    """Where `got` (a loaded summary) lacks a key of `expected` or nests differently (an
+    object, a list or a value in the other's place); None when it has the expected shape."""
+    def kind(v):
+        return "object" if isinstance(v, dict) else "list" if isinstance(v, list) else "value"
+
+    if kind(expected) != kind(got):
+        return f"'{path}' is a JSON {kind(got)}, not a JSON {kind(expected)}"
+    if isinstance(expected, dict):
+        missing = [k for k in expected if k not in got]
+        if missing:
+            more = f" and {len(missing) - 3} more" if len(missing) > 3 else ""
+            where = f"'{path}' " if path else ""
+            return f"{where}lacks {', '.join(repr(k) for k in missing[:3])}{more}"
+        for k, v in expected.items():
+            bad = _misshapen(v, got[k], f"{path}.{k}" if path else k)
+            if bad:
+                return bad
+    elif isinstance(expected, list) and len(expected) != len(got):
+        return f"'{path}' has {len(got)} entries, not {len(expected)}"
+    return None
 
 
 def _finite(obj):
