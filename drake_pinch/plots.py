@@ -12,6 +12,7 @@ import numpy as np  # noqa: E402
 
 from .metrics import series  # noqa: E402
 from .result import Result  # noqa: E402
+from .text import printable  # noqa: E402
 
 
 def quicklook(result: Result, path: str | Path) -> Path:
@@ -62,7 +63,7 @@ def quicklook(result: Result, path: str | Path) -> Path:
     status = result.status
     if result.status != "ok" and result.status_time is not None:
         status = f"{result.status} at {result.status_time:.3f} s"
-    fig.suptitle(f"{s.name}: {s.object.shape}, {result.backend} backend ({status})")
+    fig.suptitle(f"{printable(s.name)}: {s.object.shape}, {result.backend} backend ({status})")
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=110)

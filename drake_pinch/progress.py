@@ -42,7 +42,7 @@ class Progress:
         self.n, self.postfix = 0.0, ""
         self.t0 = time.perf_counter()
         self.closed = False
-        self._next_line = 0.0  # fraction of the total at which the next plain line is due
+        self._last_line = -1  # the last `step` multiple a plain line was written for
         self._bar = None
         if _is_terminal(self.stream):
             self._bar = tqdm(total=total, desc=desc, file=self.stream, leave=True,
@@ -65,9 +65,10 @@ class Progress:
             self._bar.refresh()
             return
         fraction = self.n / self.total if self.total > 0 else 1.0
-        if fraction >= self._next_line and fraction < 1.0:
+        index = math.floor(fraction / self.step + 1e-9)  # 1e-9: 0.3 / 0.1 is 2.9999999999999996
+        if index > self._last_line and fraction < 1.0:
             self._write_line()
-            self._next_line = (math.floor(fraction / self.step + 1e-9) + 1) * self.step
+            self._last_line = index
 
     def _write_line(self) -> None:
         line = tqdm.format_meter(self.n, self.total, time.perf_counter() - self.t0,
