@@ -23,7 +23,7 @@ import numpy as np
 
 from .backends import CONTACT_SIZE, backend_class
 from .initial import finger_models
-from .result import Result
+from .result import Result, ResultFileError
 
 
 def wrap(a):
@@ -261,13 +261,59 @@ def save(result: Result, out_dir: str | Path, summary: dict | None = None) -> di
     return summary
 
 
-def load_summary(out_dir: str | Path) -> dict:
+def load_summary(out_dir: str | Path, check: bool = True) -> dict:
     """The summary of a saved run: its summary.json, or, where that is missing, recomputed from
-    its result.npz."""
+    its result.npz.
+
+    Args:
+        check: also read result.npz and check that summary.json has the shape summarize gives
+            for it (False: trust a summary.json this process wrote, and read only that file).
+
+    Raises:
+        ResultFileError: naming the file, when result.npz or summary.json is corrupt,
+            truncated or wrong-shaped.
+    """
     path = Path(out_dir) / SUMMARY_FILE
-    if path.is_file():
-        return json.loads(path.read_text())
-    return summarize(Result.load(out_dir))
+    result = Result.load(out_dir) if check or not path.is_file() else None
+    if not path.is_file():
+        return summarize(result)
+    try:
+        got = json.loads(path.read_text())
+    except (UnicodeDecodeError, ValueError) as e:
+        first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        raise ResultFileError(path, f"not valid JSON ({first})") from None
+    if not isinstance(got, dict):
+        raise ResultFileError(path, f"holds a JSON {type(got).__name__}, not an object")
+    if not check:
+        return got
+    bad = _misshapen(summarize(result), got, "")
+    if bad:
+        raise ResultFileError(path, f"{bad}; delete it to recompute it from result.npz")
+    return got
+
+
+def _misshapen(expected, got, path: str) -> str | None:
+    """Where `got` (a loaded summary) lacks a key of `expected` or nests differently (an
+    object, a list or a value in the other's place); None when it has the expected shape."""
+    def kind(v):
+        return "object" if isinstance(v, dict) else "list" if isinstance(v, list) else "value"
+
+    if kind(expected) != kind(got):
+        return f"'{path}' is a JSON {kind(got)}, not a JSON {kind(expected)}"
+    if isinstance(expected, dict):
+        missing = [k for k in expected if k not in got]
+        if missing:
+            more = f" and {len(missing) - 3} more" if len(missing) > 3 else ""
+            where = f"'{path}' " if path else ""
+            return f"{where}lacks {', '.join(repr(k) for k in missing[:3])}{more}"
+        for k, v in expected.items():
+            bad = _misshapen(v, got[k], f"{path}.{k}" if path else k)
+            if bad:
+                return bad
+    elif isinstance(expected, list) and len(expected) != len(got):
+        return f"'{path}' has {len(got)} entries, not {len(expected)}"
+    return None
+
 
 
 def format_report(summary: dict) -> str:

@@ -13,6 +13,7 @@ from matplotlib.figure import Figure
 
 from .metrics import series
 from .result import Result
+from .text import printable
 
 
 def quicklook_figure(result: Result) -> Figure:
@@ -64,7 +65,7 @@ def quicklook_figure(result: Result) -> Figure:
     status = result.status
     if result.status != "ok" and result.status_time is not None:
         status = f"{result.status} at {result.status_time:.3f} s"
-    fig.suptitle(f"{s.name}: {s.object.shape}, {result.backend} backend ({status})")
+    fig.suptitle(f"{printable(s.name)}: {s.object.shape}, {result.backend} backend ({status})")
     fig.tight_layout()
     return fig
 
