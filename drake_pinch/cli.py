@@ -16,25 +16,27 @@ def _fail(message: str, code: int = EXIT_BAD_INPUT) -> int:
 
 
 def _apply_overrides(s, args):
-    from .scenario import validate
+    """The scenario with the command line's overrides (a validated copy)."""
+    from .gamma import PAPER_TRANSITION
+    from .scenario import scenario_variant
 
     if args.gamma_deg is not None and args.transition:
         raise ValueError("--gamma-deg and --transition exclude each other")
+    changes = {}
     if args.gamma_deg is not None:
-        s.controller.gamma.kind = "constant"
-        s.controller.gamma.gamma_deg = args.gamma_deg
+        changes["controller.gamma.kind"] = "constant"
+        changes["controller.gamma.gamma_deg"] = args.gamma_deg
     if args.transition:
-        g = s.controller.gamma
-        g.kind, g.from_deg, g.to_deg, g.t0, g.rate = "transition", 90.0, 0.0, 2.0, 10.0
+        changes["controller.gamma"] = PAPER_TRANSITION
     if args.duration is not None:
-        s.simulation.duration = args.duration
+        changes["simulation.duration"] = args.duration
     if args.backend is not None:
-        s.simulation.backend = args.backend
+        changes["simulation.backend"] = args.backend
     if getattr(args, "time_step", None) is not None:
-        s.simulation.time_step = args.time_step
+        changes["simulation.plant.time_step"] = args.time_step
     if args.no_progress:
-        s.simulation.progress = False
-    return validate(s)
+        changes["simulation.progress"] = False
+    return scenario_variant(s, changes)
 
 
 def cmd_list(args) -> int:
@@ -186,8 +188,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     rp = sub.add_parser("reproduce", parents=[common],
                         help="run every Section 6 case and draw Figs. 2-16")
-    rp.add_argument("--backend", choices=("rolling", "hydroelastic", "both"),  # reproduce.BACKENDS
-                    default="rolling", help="plant backend(s) (default rolling, the paper's model)")
+    from .reproduce import BACKENDS
+
+    rp.add_argument("--backend", choices=(*BACKENDS, "both"), default=BACKENDS[-1],
+                    help=f"plant backend(s) (default {BACKENDS[-1]}, the paper's model)")
     rp.add_argument("--out", default="runs/reproduce", help="output folder")
     rp.add_argument("--jobs", type=int, help="parallel processes (default: all cores)")
     rp.add_argument("--only", nargs="+", help="only the cases whose name contains one of these")

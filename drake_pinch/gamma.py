@@ -1,11 +1,38 @@
-"""γ_s sources: constant, or the paper's exponential transition, as a TrajectorySource."""
+"""γ_s schedules: constant, or the paper's exponential transition; its value at a time
+(:func:`gamma_at`) and as a TrajectorySource's trajectory (:func:`gamma_trajectory`).
+
+:data:`PAPER_TRANSITION` is the transition of Section 6 (Figs. 13-16), written once here: use it
+as ``scenario_variant(s, controller__gamma=PAPER_TRANSITION)``.
+"""
 
 from __future__ import annotations
+
+import copy
+import math
 
 import numpy as np
 from pydrake.trajectories import PiecewisePolynomial
 
 from .scenario import Gamma
+
+#: The paper's γ_s: 90° until t0 = 2 s, then (π/2) e^{-10 (t - 2)} towards 0°.
+PAPER_TRANSITION = Gamma(kind="transition", gamma_deg=90.0, from_deg=90.0, to_deg=0.0, t0=2.0,
+                         rate=10.0)
+
+
+def paper_transition() -> Gamma:
+    """A fresh copy of :data:`PAPER_TRANSITION` (safe to modify)."""
+    return copy.deepcopy(PAPER_TRANSITION)
+
+
+def gamma_at(g: Gamma, t: float) -> float:
+    """γ_s(t) in radians (used by tests and plots; the diagram uses a TrajectorySource)."""
+    if g.kind == "constant":
+        return math.radians(g.gamma_deg)
+    a, b = math.radians(g.from_deg), math.radians(g.to_deg)
+    if t < g.t0:
+        return a
+    return b + (a - b) * math.exp(-g.rate * (t - g.t0))
 
 
 def gamma_trajectory(g: Gamma, duration: float) -> PiecewisePolynomial:

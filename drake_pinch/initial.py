@@ -14,7 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .kinematics import FingerKinematics
+# finger_models lives in kinematics; re-exported for metrics.py and figures.py.
+from .kinematics import finger_models  # noqa: F401
 from .profiles import profile_for
 from .scenario import Scenario, ScenarioError
 
@@ -27,11 +28,6 @@ class InitialState:
     object_pose: np.ndarray  # (3,) x, y, θ
     depths: np.ndarray  # (2,) Δx_i(0), m
     forces: np.ndarray  # (2,) achieved normal forces, N
-
-
-def finger_models(s: Scenario) -> tuple[FingerKinematics, FingerKinematics]:
-    L = tuple(s.fingers.lengths)
-    return FingerKinematics((0.0, 0.0), L), FingerKinematics((s.fingers.spacing, 0.0), L)
 
 
 def _rot(theta: float) -> np.ndarray:

@@ -80,3 +80,9 @@ class FingerKinematics:
         q1 = a - np.arctan2(L2 * np.sin(q2), L1 + L2 * np.cos(q2))
         q3 = phi - q1 - q2
         return np.array([q1, q2, q3])
+
+
+def finger_models(s) -> tuple[FingerKinematics, FingerKinematics]:
+    """The two fingers of a Scenario `s` (finger 1 at x = 0, finger 2 at x = fingers.spacing)."""
+    L = tuple(s.fingers.lengths)
+    return FingerKinematics((0.0, 0.0), L), FingerKinematics((s.fingers.spacing, 0.0), L)

@@ -50,12 +50,13 @@ def cases(backends) -> list[Case]:
 
 
 def scenario_for(case: Case):
-    from .scenario import load_scenario, validate
+    from .gamma import PAPER_TRANSITION
+    from .scenario import load_scenario, scenario_variant, validate
 
     s = load_scenario(f"paper-{case.shape}")
     g = s.controller.gamma
     if case.gamma_deg is None:
-        g.kind, g.from_deg, g.to_deg, g.t0, g.rate = "transition", 90.0, 0.0, 2.0, 10.0
+        s = scenario_variant(s, controller__gamma=PAPER_TRANSITION)
     else:
         g.kind, g.gamma_deg = "constant", case.gamma_deg
     s.name = case.name

@@ -5,13 +5,17 @@ A scenario file holds any subset of the fields below; the rest take the paper's 
 ``_deg``; everything else is SI. Load with :func:`load_scenario` (a preset name or a path).
 """
 
+import copy
 import dataclasses
 import math
+import re
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
 from pydrake.common.yaml import yaml_load_data, yaml_load_typed
+from pydrake.multibody.plant import MultibodyPlantConfig
+from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 
 from .backends import backend_names
 from .profiles import profile_for
@@ -103,16 +107,52 @@ class Initial:
     elbows: list[int] = field(default_factory=lambda: [-1, 1])  # sign of q2 for each finger
 
 
+#: simulation.simulator.integration_scheme that lets the backend choose (the rolling backend:
+#: bogacki_shampine3 at accuracy >= 1e-9, runge_kutta5 below; drake_pinch.backends.rolling).
+AUTO_SCHEME = "auto"
+
+
+def _default_simulator() -> SimulatorConfig:
+    # Drake's SimulatorConfig, for continuous plants (rolling); discrete plants ignore it.
+    return SimulatorConfig(integration_scheme=AUTO_SCHEME, max_step_size=0.01, accuracy=1e-8,
+                           use_error_control=True)
+
+
+def _default_plant() -> MultibodyPlantConfig:
+    # Drake's MultibodyPlantConfig, for MultibodyPlant backends (hydroelastic). 4 ms reaches ~1x
+    # real time on 2 cores; the equilibrium does not depend on it (README, "Speed"); 1 ms for
+    # transients closer to a 1 kHz loop.
+    return MultibodyPlantConfig(time_step=4e-3, discrete_contact_approximation="sap",
+                                contact_model="hydroelastic")
+
+
+#: Deprecated aliases (kept for one release): simulation.<alias> -> simulation.<section>.<field>.
+SIMULATION_ALIASES = {"time_step": ("plant", "time_step"), "accuracy": ("simulator", "accuracy")}
+
+
 @dataclass
 class Simulation:
+    """How a run is simulated.
+
+    ``simulator`` is Drake's SimulatorConfig (integration_scheme, max_step_size, accuracy,
+    use_error_control, ...; used by continuous plants: the rolling backend). Its default
+    integration_scheme ``auto`` lets the backend choose. ``plant`` is Drake's
+    MultibodyPlantConfig (time_step, discrete_contact_approximation, contact_model, ...; used by
+    the hydroelastic backend).
+
+    Deprecated aliases, mapped into those at load (and by validate): ``time_step`` for
+    ``plant.time_step`` and ``accuracy`` for ``simulator.accuracy``. Giving an alias and its
+    field with different values is an error. They read None after validation.
+    """
+
     duration: float = 5.0  # s
     backend: str = "hydroelastic"
-    # s, discrete plant (hydroelastic). 4 ms reaches ~1x real time on 2 cores; the equilibrium
-    # does not depend on it (README, "Speed"); 1 ms for transients closer to a 1 kHz loop.
-    time_step: float = 4e-3
-    accuracy: float = 1e-8  # error-controlled integrator (rolling)
+    simulator: SimulatorConfig = field(default_factory=_default_simulator)
+    plant: MultibodyPlantConfig = field(default_factory=_default_plant)
     log_period: float = 1e-3  # s between logged samples (at least one plant step)
     progress: bool = True
+    time_step: float | None = None  # deprecated alias of plant.time_step (s)
+    accuracy: float | None = None  # deprecated alias of simulator.accuracy
 
 
 @dataclass
@@ -187,6 +227,7 @@ def parse_scenario(text: str, where: str = "scenario") -> Scenario:
     if not isinstance(raw, dict):
         raise ScenarioError(f"{where} must be a mapping of fields, got {type(raw).__name__}")
     _unknown_fields(raw, Scenario, "")
+    _alias_conflicts(raw, where)
     try:
         scenario = yaml_load_typed(schema=Scenario, data=text)
     except Exception as e:
@@ -207,6 +248,7 @@ def _list_of(values, n: int, name: str) -> None:
 
 def validate(s: Scenario) -> Scenario:
     """Checks every field a run depends on; raises ScenarioError on the first problem."""
+    _map_aliases(s)
     f = s.fingers
     for name, vals in (("masses", f.masses), ("lengths", f.lengths), ("inertias", f.inertias)):
         _list_of(vals, 3, f"fingers.{name}")
@@ -273,23 +315,124 @@ def validate(s: Scenario) -> Scenario:
         )
     m = s.simulation
     _positive(m.duration, "simulation.duration")
-    _positive(m.time_step, "simulation.time_step")
-    _positive(m.accuracy, "simulation.accuracy")
+    _positive(m.plant.time_step, "simulation.plant.time_step")
+    _positive(m.simulator.accuracy, "simulation.simulator.accuracy")
+    _positive(m.simulator.max_step_size, "simulation.simulator.max_step_size")
     _positive(m.log_period, "simulation.log_period")
     if m.backend not in backend_names():
         raise ScenarioError(
             f"simulation.backend '{m.backend}' is unknown; allowed: {', '.join(backend_names())}"
         )
-    if m.time_step > 0.01:
-        raise ScenarioError(f"simulation.time_step must be <= 0.01 s, got {m.time_step}")
+    if m.plant.time_step > 0.01:
+        raise ScenarioError(
+            f"simulation.plant.time_step must be <= 0.01 s, got {m.plant.time_step}")
+    schemes = (AUTO_SCHEME, *GetIntegrationSchemes())
+    if m.simulator.integration_scheme not in schemes:
+        raise ScenarioError(f"simulation.simulator.integration_scheme "
+                            f"'{m.simulator.integration_scheme}' is unknown; allowed: "
+                            f"{', '.join(schemes)}")
     return s
 
 
-def gamma_at(g: Gamma, t: float) -> float:
-    """γ_s(t) in radians (used by tests and plots; the diagram uses a TrajectorySource)."""
-    if g.kind == "constant":
-        return math.radians(g.gamma_deg)
-    a, b = math.radians(g.from_deg), math.radians(g.to_deg)
-    if t < g.t0:
-        return a
-    return b + (a - b) * math.exp(-g.rate * (t - g.t0))
+def _alias_conflicts(raw: dict, where: str) -> None:
+    """A file that gives a deprecated alias and its field with different values is an error."""
+    sim = raw.get("simulation")
+    if not isinstance(sim, dict):
+        return
+    for alias, (section, name) in SIMULATION_ALIASES.items():
+        given = sim.get(section)
+        if sim.get(alias) is None or not isinstance(given, dict) or name not in given:
+            continue
+        if sim[alias] != given[name]:
+            raise ScenarioError(
+                f"{where}: simulation.{alias} (deprecated) = {sim[alias]!r} and "
+                f"simulation.{section}.{name} = {given[name]!r} disagree; give only "
+                f"simulation.{section}.{name}")
+
+
+def _map_aliases(s: Scenario) -> None:
+    """Moves the deprecated simulation.time_step / accuracy into the embedded configs."""
+    m = s.simulation
+    for alias, (section, name) in SIMULATION_ALIASES.items():
+        value = getattr(m, alias)
+        if value is not None:
+            setattr(getattr(m, section), name, value)
+            setattr(m, alias, None)
+
+
+# -- variants ----------------------------------------------------------------------------------
+_TOKEN = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)((?:\[-?\d+\])*)")
+
+
+def _parse_path(path: str) -> list:
+    """'initial.contact_heights[0]' -> ['initial', 'contact_heights', 0]."""
+    tokens = []
+    for part in path.split("."):
+        m = _TOKEN.fullmatch(part)
+        if m is None:
+            raise ScenarioError(f"'{path}' is not a field path (names joined by '.', list "
+                                "indices in [], e.g. initial.contact_heights[0])")
+        tokens.append(m.group(1))
+        tokens += [int(k) for k in re.findall(r"-?\d+", m.group(2))]
+    return tokens
+
+
+def _names_of(obj) -> list[str]:
+    if dataclasses.is_dataclass(obj):
+        return [f.name for f in dataclasses.fields(obj)]
+    return [f.name for f in getattr(type(obj), "__fields__", ())]  # Drake's config classes
+
+
+def set_field(scenario: Scenario, path: str, value) -> Scenario:
+    """Sets one field of `scenario` (in place) by its dotted path, e.g. ``controller.f_d``,
+    ``initial.contact_heights[0]`` or ``simulation.plant.time_step``. The value is copied.
+    Does not validate (scenario_variant does).
+
+    Raises:
+        ScenarioError: naming the path and the names (or indices) allowed where it went wrong.
+    """
+    tokens = _parse_path(path)
+    obj, where = scenario, ""
+    for k, token in enumerate(tokens):
+        last = k == len(tokens) - 1
+        if isinstance(token, int):
+            if not isinstance(obj, list):
+                raise ScenarioError(f"unknown field '{path}': '{where}' is not a list")
+            if not -len(obj) <= token < len(obj):
+                raise ScenarioError(f"unknown field '{path}': '{where}' has {len(obj)} entries; "
+                                    f"allowed indices: 0..{len(obj) - 1}")
+            if last:
+                obj[token] = copy.deepcopy(value)
+            else:
+                obj = obj[token]
+            where += f"[{token}]"
+            continue
+        names = _names_of(obj)
+        if token not in names:
+            here = f"'{where}'" if where else "a scenario"
+            raise ScenarioError(f"unknown field '{path}': {here} has no field '{token}'; "
+                                f"allowed here: {', '.join(sorted(names)) or '(none)'}")
+        if last:
+            setattr(obj, token, copy.deepcopy(value))
+        else:
+            obj = getattr(obj, token)
+        where = f"{where}.{token}" if where else token
+    return scenario
+
+
+def scenario_variant(base: Scenario, changes: dict | None = None, **kw) -> Scenario:
+    """A validated deep copy of `base` with `changes` applied.
+
+    Args:
+        changes: {dotted path: value} (see :func:`set_field`), applied in order.
+        **kw: more changes, ``__`` standing for ``.``:
+            ``scenario_variant(s, controller__gamma=PAPER_TRANSITION, simulation__duration=1)``.
+
+    Raises:
+        ScenarioError: an unknown path or a variant that does not validate.
+    """
+    s = copy.deepcopy(base)
+    for path, value in {**(changes or {}), **{k.replace("__", "."): v for k, v in kw.items()}
+                        }.items():
+        set_field(s, path, value)
+    return validate(s)

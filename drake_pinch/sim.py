@@ -14,7 +14,8 @@ from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, Tr
 from .backends import CONTACT_SIZE, Backend, PlantPorts, Sources, make_backend
 from .controller import PinchController
 from .gamma import gamma_trajectory
-from .initial import InitialState, finger_models, solve_initial_state
+from .initial import InitialState, solve_initial_state
+from .kinematics import finger_models
 from .result import Result
 from .scenario import Scenario
 

@@ -1,18 +1,18 @@
-"""Meshcat visualisation of the pinch, for both plant backends, live and recorded.
+"""Meshcat visualisation of the pinch, the same for every plant backend, live and recorded.
 
-``add_visualization(builder, handles, scenario, meshcat)`` (called by ``sim.build_diagram`` when
+``add_visualization(builder, ports, scenario, meshcat)`` (called by ``sim.build_diagram`` when
 it is given a Meshcat) adds:
 
-- hydroelastic backend (a SceneGraph): a ``MeshcatVisualizer`` of the illustration geometry
-  (``/drake/visualizer``), one of the proximity geometry (``/drake/proximity``, hidden by default:
-  tick it in the Meshcat control tree to see the tips' hydroelastic meshes) and a
-  ``ContactVisualizer`` of the hydroelastic forces, moments and pressure patches
-  (``/drake/contact_forces``);
-- backends without a SceneGraph (rolling): :class:`PinchScene` draws the fingers (boxes), the tips
-  (spheres) and the object (its extruded profile) from the finger_state/object_state ports;
-- both: :class:`PinchScene` draws the fingertip line t1t2 (dark red), the interaction line c1c2
-  (purple), the contact points and the contact force on the object at each c_i (green arrows,
-  ``NEWTONS_PER_METER``) from the contacts port, all under ``/drake/pinch``.
+- a ``MeshcatVisualizer`` of the backend's SceneGraph (``PlantPorts.scene_graph``) for the
+  illustration geometry (``/drake/visualizer``: the fingers, tips and object of the models' own
+  SDFormat) and one for the proximity geometry (``/drake/proximity``, hidden by default: tick it
+  in the Meshcat control tree to see the tips' hydroelastic meshes). A backend that is not a
+  MultibodyPlant poses a geometry-only plant of the same SDFormat (drake_pinch.backends.drawing);
+- where the backend is a MultibodyPlant (``PlantPorts.plant``), a ``ContactVisualizer`` of its
+  contact forces, moments and hydroelastic pressure patches (``/drake/contact_forces``);
+- :class:`PinchScene`, the overlays of the paper's figures: the fingertip line t1t2 (dark red),
+  the interaction line c1c2 (purple), the contact points and the contact force on the object at
+  each c_i (green arrows, ``NEWTONS_PER_METER``) from the contacts port, under ``/drake/pinch``.
 
 Every transform and property :class:`PinchScene` sends carries the context time, so a Meshcat
 recording (:meth:`Visualization.start_recording`) captures it along with Drake's visualizers;
@@ -32,7 +32,6 @@ from pathlib import Path
 
 import numpy as np
 from pydrake.geometry import (
-    Box,
     Cylinder,
     Meshcat,
     MeshcatCone,
@@ -47,8 +46,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import LeafSystem
 
 from .backends import CONTACT_SIZE, PlantPorts
-from .initial import finger_models
-from .profiles import profile_for
+from .kinematics import finger_models
 from .scenario import Scenario
 
 PREFIX = "pinch"  # PinchScene's Meshcat path, under /drake
@@ -56,11 +54,7 @@ FPS = 64.0  # publish rate of every visualizer, and frame rate of recordings
 NEWTONS_PER_METER = 400.0  # arrow length: 4 N draws 10 mm
 FORCE_THRESHOLD = 0.01  # N; weaker contact forces are not drawn
 
-# Colours: the models' own (models/fingers/finger.sdf, models/objects/*.sdf) for the bodies.
-LINK_RGBA = Rgba(0.6, 0.6, 0.66, 1.0)
-BASE_RGBA = Rgba(0.3, 0.3, 0.35, 1.0)
-TIP_RGBA = Rgba(0.95, 0.55, 0.2, 0.85)
-OBJECT_RGBA = Rgba(0.25, 0.55, 0.85, 0.9)
+# Overlay colours (the bodies keep their SDFormat colours, drawn by the MeshcatVisualizer).
 TIP_LINE_RGBA = Rgba(0.75, 0.05, 0.05, 1.0)  # t1 t2
 CONTACT_LINE_RGBA = Rgba(0.55, 0.1, 0.8, 1.0)  # c1 c2
 FORCE_RGBA = Rgba(0.1, 0.65, 0.2, 1.0)
@@ -88,12 +82,13 @@ def _rz(angle: float) -> RotationMatrix:
 
 
 class PinchScene(LeafSystem):
-    """Draws the tip line t1t2, the interaction line c1c2, the contact points and forces and,
-    where asked, the fingers, tips and object, from the backend ports.
+    """Draws the tip line t1t2, the interaction line c1c2, the contact points and the contact
+    forces from the backend ports.
 
     Input ports:
         finger_state (12): [q1, q2, q̇1, q̇2].
-        object_state (6): [x_o, y_o, θ_o, ẋ_o, ẏ_o, θ̇_o].
+        object_state (6): [x_o, y_o, θ_o, ẋ_o, ẏ_o, θ̇_o] (not drawn; kept so that every
+            overlay system takes the whole port contract).
         contacts (14): per tip, backends.CONTACT_FIELDS.
 
     It publishes at initialization and every 1/FPS s; each SetTransform/SetProperty carries the
@@ -101,16 +96,13 @@ class PinchScene(LeafSystem):
     tips and the object (z = max(r, thickness/2) + 1 mm) so the top-down camera sees them.
     """
 
-    def __init__(self, meshcat: Meshcat, scenario: Scenario, draw_bodies: bool,
-                 prefix: str = PREFIX, period: float = 1.0 / FPS):
+    def __init__(self, meshcat: Meshcat, scenario: Scenario, prefix: str = PREFIX,
+                 period: float = 1.0 / FPS):
         super().__init__()
         s = scenario
         self._meshcat = meshcat
         self._prefix = prefix
-        self._draw_bodies = draw_bodies
         self._fingers = finger_models(s)
-        self._lengths = np.asarray(s.fingers.lengths, dtype=float)
-        self._r = s.tips.radius
         self._z = max(s.tips.radius, s.object.thickness / 2) + 1e-3
         self._arrow_radius = 4e-4
         self._head = 2e-3  # arrowhead length, m
@@ -120,13 +112,13 @@ class PinchScene(LeafSystem):
         self.DeclareInitializationPublishEvent(self._publish)
         self.DeclarePeriodicPublishEvent(period, 0.0, self._publish)
         self.DeclareForcedPublishEvent(self._publish)
-        self._setup(s)
+        self._setup()
 
     # -- scene tree -----------------------------------------------------------------------
     def _path(self, *parts: str) -> str:
         return "/".join((self._prefix, *parts))
 
-    def _setup(self, s: Scenario) -> None:
+    def _setup(self) -> None:
         m = self._meshcat
         unit = np.array([[0.0, 1.0], [0.0, 0.0], [0.0, 0.0]])  # (0,0,0) -> (1,0,0)
         m.SetLine(self._path("lines", "t1t2", "unit"), unit, 3.0, TIP_LINE_RGBA)
@@ -134,8 +126,6 @@ class PinchScene(LeafSystem):
         for i in (1, 2):
             m.SetObject(self._path("contact_points", f"c{i}"), Sphere(6e-4), POINT_RGBA)
             self._setup_arrow(self._path("contact_forces", f"tip{i}"))
-        if self._draw_bodies:
-            self._setup_bodies(s)
 
     def _setup_arrow(self, path: str) -> None:
         """An arrow whose apex is at its frame's origin, pointing along +z; its length is set
@@ -147,22 +137,6 @@ class PinchScene(LeafSystem):
         m.SetTransform(path + "/shaft", RigidTransform(flip, [0.0, 0.0, -h]))
         m.SetObject(path + "/shaft/scaled/cylinder", Cylinder(rad, 1.0), FORCE_RGBA)
         m.SetTransform(path + "/shaft/scaled/cylinder", RigidTransform([0.0, 0.0, 0.5]))
-
-    def _setup_bodies(self, s: Scenario) -> None:
-        m = self._meshcat
-        w = 0.007  # link width and depth, as models/fingers/finger.sdf
-        for i in (1, 2):
-            base = self._fingers[i - 1].base
-            m.SetObject(self._path("bodies", f"finger{i}", "base"), Box(0.014, 0.008, 0.014),
-                        BASE_RGBA)
-            m.SetTransform(self._path("bodies", f"finger{i}", "base"),
-                           RigidTransform([base[0], base[1] - 0.004, 0.0]))
-            for j, L in enumerate(self._lengths, start=1):
-                m.SetObject(self._path("bodies", f"finger{i}", f"link{j}"), Box(L, w, w),
-                            LINK_RGBA)
-            m.SetObject(self._path("bodies", f"finger{i}", "tip"), Sphere(self._r), TIP_RGBA)
-        V, F = prism_mesh(profile_for(s.object).polygon(256), s.object.thickness)
-        m.SetTriangleMesh(self._path("bodies", "object", "mesh"), V.T, F.T, OBJECT_RGBA)
 
     # -- publishing -----------------------------------------------------------------------
     def _set_visible(self, path: str, visible: bool, t: float) -> None:
@@ -221,38 +195,6 @@ class PinchScene(LeafSystem):
             self._segment(self._path("lines", "c1c2"), points[0], points[1], t)
         else:
             self._set_visible(self._path("lines", "c1c2"), False, t)
-        if self._draw_bodies:
-            self._publish_bodies(t, q, self._object_state.Eval(context))
-
-    def _publish_bodies(self, t: float, q, xo: np.ndarray) -> None:
-        m = self._meshcat
-        for i in range(2):
-            joints = self._fingers[i].joint_positions(q[i])
-            theta = np.pi / 2 + np.cumsum(q[i])
-            for j in range(3):
-                mid = (joints[j] + joints[j + 1]) / 2
-                m.SetTransform(self._path("bodies", f"finger{i + 1}", f"link{j + 1}"),
-                               RigidTransform(_rz(theta[j]), [mid[0], mid[1], 0.0]), t)
-            m.SetTransform(self._path("bodies", f"finger{i + 1}", "tip"),
-                           RigidTransform([joints[3][0], joints[3][1], 0.0]), t)
-        m.SetTransform(self._path("bodies", "object"),
-                       RigidTransform(_rz(xo[2]), [xo[0], xo[1], 0.0]), t)
-
-
-def prism_mesh(polygon: np.ndarray, thickness: float) -> tuple[np.ndarray, np.ndarray]:
-    """(vertices (n, 3), triangles (m, 3)) of a convex CCW polygon extruded ±thickness/2 in z
-    (the solid drake_pinch.models.object_mesh_obj writes as OBJ)."""
-    P = np.asarray(polygon, dtype=float)
-    n, h = len(P), thickness / 2
-    V = np.vstack([np.c_[P, np.full(n, -h)], np.c_[P, np.full(n, h)]])
-    faces = []
-    for k in range(1, n - 1):
-        faces.append([0, k + 1, k])  # bottom, facing -z
-        faces.append([n, n + k, n + k + 1])  # top, facing +z
-    for i in range(n):
-        k = (i + 1) % n
-        faces += [[i, k, n + k], [i, n + k, n + i]]
-    return V, np.asarray(faces, dtype=np.int32)
 
 
 @dataclass
@@ -261,9 +203,11 @@ class Visualization:
 
     Attributes:
         meshcat: the Meshcat.
-        scene: the PinchScene (lines, contacts and, without a SceneGraph, the bodies).
-        illustration, proximity: MeshcatVisualizers (hydroelastic backend), else None.
-        contact_forces: Drake's ContactVisualizer (hydroelastic backend), else None.
+        scene: the PinchScene (lines, contact points and forces).
+        illustration, proximity: MeshcatVisualizers of the backend's SceneGraph (None for a
+            backend without one).
+        contact_forces: Drake's ContactVisualizer (backends that are a MultibodyPlant), else
+            None.
     """
 
     meshcat: Meshcat
@@ -323,7 +267,7 @@ def add_visualization(builder, handles: PlantPorts, scenario: Scenario,
                     publish_period=1.0 / FPS, prefix=vis.contact_forces_prefix,
                     newtons_per_meter=NEWTONS_PER_METER, newton_meters_per_meter=0.4,
                     radius=4e-4, force_threshold=FORCE_THRESHOLD, moment_threshold=1e-4))
-    scene = builder.AddSystem(PinchScene(meshcat, s, draw_bodies=sg is None))
+    scene = builder.AddSystem(PinchScene(meshcat, s))
     scene.set_name("pinch_scene")
     builder.Connect(handles.finger_state, scene.GetInputPort("finger_state"))
     builder.Connect(handles.object_state, scene.GetInputPort("object_state"))
@@ -333,5 +277,4 @@ def add_visualization(builder, handles: PlantPorts, scenario: Scenario,
     return vis
 
 
-__all__ = ["start_meshcat", "add_visualization", "Visualization", "PinchScene", "prism_mesh",
-           "set_camera"]
+__all__ = ["start_meshcat", "add_visualization", "Visualization", "PinchScene", "set_camera"]

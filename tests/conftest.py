@@ -8,7 +8,8 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 
 import pytest  # noqa: E402
 
-from drake_pinch.scenario import load_scenario  # noqa: E402
+from drake_pinch.gamma import PAPER_TRANSITION  # noqa: E402
+from drake_pinch.scenario import load_scenario, scenario_variant  # noqa: E402
 from drake_pinch.sim import simulate  # noqa: E402
 
 _CACHE = {}
@@ -17,16 +18,14 @@ _CACHE = {}
 def run_case(preset, gamma_deg=None, transition=False, backend="hydroelastic", duration=5.0):
     key = (preset, gamma_deg, transition, backend, duration)
     if key not in _CACHE:
-        s = load_scenario(preset)
-        g = s.controller.gamma
+        changes = {"simulation.backend": backend, "simulation.duration": duration,
+                   "simulation.progress": False}
         if transition:
-            g.kind, g.from_deg, g.to_deg, g.t0, g.rate = "transition", 90.0, 0.0, 2.0, 10.0
+            changes["controller.gamma"] = PAPER_TRANSITION
         elif gamma_deg is not None:
-            g.kind, g.gamma_deg = "constant", gamma_deg
-        s.simulation.backend = backend
-        s.simulation.duration = duration
-        s.simulation.progress = False
-        _CACHE[key] = simulate(s)
+            changes.update({"controller.gamma.kind": "constant",
+                            "controller.gamma.gamma_deg": gamma_deg})
+        _CACHE[key] = simulate(scenario_variant(load_scenario(preset), changes))
     return _CACHE[key]
 
 

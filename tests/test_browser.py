@@ -132,15 +132,17 @@ def test_recording_html_plays_from_disk(tmp_path):
     assert moved > 0.02, f"only {100 * moved:.2f} % of the pixels changed: no animation?"
 
 
-def test_scene_drawn_without_scene_graph(tmp_path):
-    """PinchScene alone (as on the rolling backend): fingers, tips, object, lines, arrows."""
+def test_scene_drawn_through_the_drawing_scene_graph(tmp_path):
+    """A backend that is not a MultibodyPlant (rolling) draws through backends.drawing: Drake's
+    MeshcatVisualizer shows the fingers, tips and object; PinchScene the lines and arrows."""
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import ConstantVectorSource
 
-    from drake_pinch.backends import CONTACT_SIZE
+    from drake_pinch.backends import CONTACT_SIZE, PlantPorts
+    from drake_pinch.backends.drawing import add_drawing
     from drake_pinch.initial import finger_models, pose_for_depths
     from drake_pinch.profiles import profile_for
-    from drake_pinch.visualize import PinchScene
+    from drake_pinch.visualize import add_visualization
 
     _chromium()
     s = load_scenario("paper-trapezoid")
@@ -157,19 +159,19 @@ def test_scene_drawn_without_scene_graph(tmp_path):
             2.0, 0.3, *(xo[:2] + R @ hit.point), *n, s.tips.radius - hit.distance]
     meshcat = start_meshcat()
     builder = DiagramBuilder()
-    scene = builder.AddSystem(PinchScene(meshcat, s, draw_bodies=True))
+    ports = {}
     for name, value in (("finger_state", np.r_[q, np.zeros(6)]),
                         ("object_state", np.r_[xo, np.zeros(3)]), ("contacts", contacts)):
-        src = builder.AddSystem(ConstantVectorSource(value))
-        builder.Connect(src.get_output_port(), scene.GetInputPort(name))
+        ports[name] = builder.AddSystem(ConstantVectorSource(value)).get_output_port()
+    drawing = add_drawing(builder, s, ports["finger_state"], ports["object_state"])
+    add_visualization(builder, PlantPorts(torque_input=None, scene_graph=drawing.scene_graph,
+                                          **ports), s, meshcat)
     diagram = builder.Build()
-    from drake_pinch.visualize import set_camera
-
-    set_camera(meshcat, s)
     diagram.ForcedPublish(diagram.CreateDefaultContext())
-    for path in ("bodies/finger1/link1", "bodies/finger2/tip", "bodies/object/mesh",
-                 "lines/t1t2", "lines/c1c2", "contact_forces/tip1", "contact_points/c2"):
-        assert meshcat.HasPath(f"/drake/pinch/{path}"), path
+    for path in ("visualizer/finger1/finger/link1", "visualizer/finger2/finger/link3",
+                 "visualizer/object/object", "pinch/lines/t1t2", "pinch/lines/c1c2",
+                 "pinch/contact_forces/tip1", "pinch/contact_points/c2"):
+        assert meshcat.HasPath(f"/drake/{path}"), path
     html = tmp_path / "scene.html"
     html.write_text(meshcat.StaticHtml(), encoding="utf-8")
     _assert_scene_drawn(_screenshot_file(html.as_uri(), tmp_path / "scene.png", tmp_path, 1000))

@@ -6,10 +6,10 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 
-from drake_pinch.gamma import gamma_trajectory
+from drake_pinch.gamma import gamma_at, gamma_trajectory
 from drake_pinch.metrics import wrap
 from drake_pinch.profiles import profile_for
-from drake_pinch.scenario import Gamma, ScenarioError, gamma_at, load_scenario
+from drake_pinch.scenario import Gamma, ScenarioError, load_scenario
 from drake_pinch.sim import build_diagram, initial_state
 
 

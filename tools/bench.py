@@ -8,7 +8,9 @@ Usage: python tools/bench.py [--backend hydroelastic|rolling] [--duration 5] [--
 import argparse
 import time
 
-from drake_pinch.scenario import load_scenario, validate
+from drake_pinch.backends import backend_names
+from drake_pinch.gamma import PAPER_TRANSITION
+from drake_pinch.scenario import load_scenario, scenario_variant
 from drake_pinch.sim import simulate
 
 CASES = [
@@ -22,7 +24,7 @@ CASES = [
 
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--backend", default="hydroelastic", choices=("hydroelastic", "rolling"))
+    p.add_argument("--backend", default=backend_names()[0], choices=backend_names())
     p.add_argument("--duration", type=float, default=5.0, help="simulated seconds per case")
     p.add_argument("--time-step", type=float, help="discrete plant step (hydroelastic), s")
     p.add_argument("--resolution-hint", type=float, help="tip mesh resolution hint, m")
@@ -32,20 +34,15 @@ def main():
           f"{'(27)_1°':>8s} {'(27)_2°':>8s} {'max|qd|':>8s} {'settle s':>8s}  status")
     total_sim = total_wall = 0.0
     for preset, gamma, transition in CASES:
-        s = load_scenario(preset)
-        g = s.controller.gamma
-        if transition:
-            g.kind, g.from_deg, g.to_deg, g.t0, g.rate = "transition", 90.0, 0.0, 2.0, 10.0
-        else:
-            g.kind, g.gamma_deg = "constant", gamma
-        s.simulation.backend = a.backend
-        s.simulation.duration = a.duration
-        s.simulation.progress = False
+        changes = {"controller.gamma": PAPER_TRANSITION} if transition else {
+            "controller.gamma.kind": "constant", "controller.gamma.gamma_deg": gamma}
+        changes.update({"simulation.backend": a.backend, "simulation.duration": a.duration,
+                        "simulation.progress": False})
         if a.time_step:
-            s.simulation.time_step = a.time_step
+            changes["simulation.plant.time_step"] = a.time_step
         if a.resolution_hint:
-            s.tips.resolution_hint = a.resolution_hint
-        validate(s)
+            changes["tips.resolution_hint"] = a.resolution_hint
+        s = scenario_variant(load_scenario(preset), changes)
         t0 = time.perf_counter()
         r = simulate(s)
         wall = time.perf_counter() - t0

@@ -1,6 +1,7 @@
 """The default backend: a discrete (SAP) MultibodyPlant with compliant-hydroelastic tips.
 
-The fingers come from ``models/fingers/finger.sdf`` (welded at x = 0 and x = d), the object from
+The plant's settings are ``simulation.plant`` (Drake's MultibodyPlantConfig). The fingers come
+from ``models/fingers/finger.sdf`` (welded at x = 0 and x = d), the object from
 ``models/objects/<shape>.sdf`` on a PlanarJoint, gravity off (assumption v). The controller's
 damping term -k_v q̇ is integrated implicitly by the plant: every joint actuator is PD-controlled
 with kp = 0, kd = k_v and a zero desired velocity, so SAP applies -k_v q̇ at the end of each step
@@ -11,20 +12,14 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.geometry import HydroelasticContactRepresentation
-from pydrake.math import RigidTransform
-from pydrake.multibody.parsing import Parser
-from pydrake.multibody.plant import (
-    AddMultibodyPlant,
-    ContactResults,
-    MultibodyPlantConfig,
-)
-from pydrake.multibody.tree import PdControllerGains, PlanarJoint
+from pydrake.multibody.plant import AddMultibodyPlant, ContactResults
+from pydrake.multibody.tree import PdControllerGains
 from pydrake.systems.framework import LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource
 
-from ..models import MODELS_DIR, PACKAGE, model_sources
 from ..profiles import profile_for
 from . import CONTACT_SIZE, Backend, PlantPorts
+from .drawing import load_pinch_models
 
 
 def _rot90(v: np.ndarray) -> np.ndarray:
@@ -129,22 +124,11 @@ class HydroelasticBackend(Backend):
 
     def add_to(self, builder) -> PlantPorts:
         s = self.scenario
-        config = MultibodyPlantConfig(time_step=s.simulation.time_step,
-                                      discrete_contact_approximation="sap",
-                                      contact_model="hydroelastic")
-        plant, scene_graph = AddMultibodyPlant(config, builder)
+        # simulation.plant is Drake's MultibodyPlantConfig (default: SAP, hydroelastic, 4 ms).
+        plant, scene_graph = AddMultibodyPlant(s.simulation.plant, builder)
         plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
-        sources = model_sources(s)
-        fingers = []
-        for i, x in enumerate((0.0, s.fingers.spacing)):
-            (inst,) = _load(plant, sources["finger"], f"finger{i + 1}")
-            plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base", inst),
-                             RigidTransform([x, 0.0, 0.0]))
-            fingers.append(inst)
-        (obj_inst,) = _load(plant, sources["object"], "")
-        obj_body = plant.GetBodyByName("object", obj_inst)
-        planar = plant.AddJoint(PlanarJoint("object_planar", plant.world_frame(),
-                                            obj_body.body_frame(), damping=[0.0, 0.0, 0.0]))
+        fingers, planar = load_pinch_models(plant, s)  # the welds and joints of the drawing
+        obj_body = planar.child_body()
         for inst in fingers:
             for j in range(3):
                 # The SDFormat parser gives each revolute joint an actuator.
@@ -187,7 +171,7 @@ class HydroelasticBackend(Backend):
 
     def log_period(self, requested: float) -> float:
         # A discrete plant's state changes once per step: a finer log repeats samples.
-        return max(requested, self.scenario.simulation.time_step)
+        return max(requested, self.scenario.simulation.plant.time_step)
 
     def nominal_depth(self, force: float) -> float:
         # F = πE d² (1 - 2d/3R) ≈ πE d² for a compliant sphere on a rigid face (docs/design.md).
@@ -224,10 +208,3 @@ class HydroelasticBackend(Backend):
             forces[tip_geoms.index(other)] = float(np.linalg.norm(total[:2]))
         return tuple(forces)
 
-
-def _load(plant, source: str, prefix: str):
-    parser = Parser(plant, prefix) if prefix else Parser(plant)
-    parser.package_map().Add(PACKAGE, str(MODELS_DIR))
-    if source.startswith("package://"):
-        return parser.AddModels(url=source)
-    return parser.AddModels(file_name=source)

@@ -49,15 +49,18 @@ scenario)` chooses the integrator measured fastest for it (see INTEGRATOR below)
 
 from __future__ import annotations
 
+import copy
 import math
 
 import numpy as np
-from pydrake.systems.analysis import ResetIntegratorFromFlags
+from pydrake.systems.analysis import ApplySimulatorConfig
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from ..gamma import gamma_at
 from ..profiles import Arc, Line, moment_of_inertia, profile_for
-from ..scenario import Scenario, gamma_at
+from ..scenario import AUTO_SCHEME, Scenario
 from . import CONTACT_SIZE, Backend, PlantPorts, Sources
+from .drawing import add_drawing
 
 ENERGY_FIELDS = ("V", "W", "W_integral", "residual", "V_plus_W_integral", "kinetic", "grip",
                  "orientation", "tips")
@@ -71,7 +74,8 @@ ENERGY_SIZE = len(ENERGY_FIELDS)
 INTEGRATOR = "bogacki_shampine3"
 INTEGRATOR_TIGHT = "runge_kutta5"  # for accuracy < TIGHT_ACCURACY
 TIGHT_ACCURACY = 1e-9
-#: Largest step (s); the stiff modes keep the actual step below ~1 ms anyway.
+#: Largest step (s), the default simulation.simulator.max_step_size (drake_pinch.scenario);
+#: the stiff modes keep the actual step below ~1 ms anyway.
 MAX_STEP = 0.01
 #: Smallest step (s) before a run counts as diverged (measured smallest: 5.5·10⁻⁶ s, the first).
 MIN_STEP = 1e-10
@@ -571,11 +575,14 @@ class RollingBackend(Backend):
         plant = builder.AddSystem(RollingPinchPlant(self.scenario))
         plant.set_name("rolling_plant")
         self.system = plant
+        drawing = add_drawing(builder, self.scenario, plant.GetOutputPort("finger_state"),
+                              plant.GetOutputPort("object_state"))
         self.ports = PlantPorts(
             torque_input=plant.GetInputPort("torque"),
             finger_state=plant.GetOutputPort("finger_state"),
             object_state=plant.GetOutputPort("object_state"),
             contacts=plant.GetOutputPort("contacts"),
+            scene_graph=drawing.scene_graph,
         )
         return self.ports
 
@@ -598,15 +605,17 @@ class RollingBackend(Backend):
 
 
 def configure_simulator(simulator, scenario: Scenario):
-    """Sets the integrator measured fastest for this backend at scenario.simulation.accuracy
-    (error-controlled; see INTEGRATOR) and that accuracy. Call it before Initialize().
-
-    Returns the integrator.
+    """Applies scenario.simulation.simulator (Drake's SimulatorConfig) to `simulator`; its
+    integration_scheme "auto" (the default) picks the scheme measured fastest for this backend at
+    that accuracy (INTEGRATOR, or INTEGRATOR_TIGHT below TIGHT_ACCURACY). Call it before
+    Initialize(). Returns the integrator.
     """
-    accuracy = scenario.simulation.accuracy
-    scheme = INTEGRATOR if accuracy >= TIGHT_ACCURACY else INTEGRATOR_TIGHT
-    integrator = ResetIntegratorFromFlags(simulator, scheme, MAX_STEP)
-    integrator.set_target_accuracy(accuracy)
+    config = copy.copy(scenario.simulation.simulator)
+    if config.integration_scheme == AUTO_SCHEME:
+        config.integration_scheme = INTEGRATOR if config.accuracy >= TIGHT_ACCURACY \
+            else INTEGRATOR_TIGHT
+    ApplySimulatorConfig(config, simulator)
+    integrator = simulator.get_mutable_integrator()
     # A diverging run (an unstable model or scenario) then stops with an error instead of
     # crawling at ever smaller steps; correct runs take no step below ~5·10⁻⁶ s.
     integrator.set_requested_minimum_step_size(MIN_STEP)
