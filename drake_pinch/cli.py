@@ -139,6 +139,14 @@ def cmd_reproduce(args) -> int:
     return EXIT_OK
 
 
+def _description() -> str:
+    """The package's one-line description (drake_pinch/__init__.py), on Drake."""
+    from . import __doc__ as package_doc
+
+    line = package_doc.splitlines()[0].split(": ", 1)[-1].rstrip(".")
+    return f"{line[0].upper()}{line[1:]}, on Drake."
+
+
 def build_parser() -> argparse.ArgumentParser:
     from .backends import backend_names
 
@@ -147,8 +155,7 @@ def build_parser() -> argparse.ArgumentParser:
                         help="show Python tracebacks on errors")
     p = argparse.ArgumentParser(
         prog="drake-pinch", parents=[common],
-        description="Stable pinching with rolling soft tips (Psomopoulou et al., Robotica 2018) "
-                    "on Drake.")
+        description=_description())
     sub = p.add_subparsers(dest="command", required=True)
 
     r = sub.add_parser("run", parents=[common],
@@ -190,6 +197,7 @@ def build_parser() -> argparse.ArgumentParser:
                         help="run every Section 6 case and draw Figs. 2-16")
     from .reproduce import BACKENDS
 
+    # BACKENDS lists the planar plants of Section 6, the paper's own model last.
     rp.add_argument("--backend", choices=(*BACKENDS, "both"), default=BACKENDS[-1],
                     help=f"plant backend(s) (default {BACKENDS[-1]}, the paper's model)")
     rp.add_argument("--out", default="runs/reproduce", help="output folder")

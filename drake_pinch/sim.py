@@ -33,6 +33,7 @@ class PinchDiagram:
         gamma_source: the default γ_s TrajectorySource, or None when a source was given.
         loggers: {name: VectorLogSink}, the Result fields.
         meshcat, visualization: given Meshcat and what visualize.add_visualization added.
+        gamma_port, fd_port: the output ports feeding the controller's gamma_s and f_d.
     """
 
     diagram: object
@@ -42,6 +43,8 @@ class PinchDiagram:
     loggers: dict = field(default_factory=dict)
     meshcat: object = None
     visualization: object = None  # visualize.Visualization when built with a Meshcat
+    gamma_port: object = None
+    fd_port: object = None
 
     @property
     def ports(self) -> PlantPorts:
@@ -49,7 +52,7 @@ class PinchDiagram:
 
 
 def build_diagram(scenario: Scenario, meshcat=None, gamma_source=None, fd_source=None,
-                  log: bool = True) -> PinchDiagram:
+                  log: bool = True, extend=None) -> PinchDiagram:
     """The fingers, the object, the controller, the γ_s source and loggers.
 
     Args:
@@ -60,6 +63,10 @@ def build_diagram(scenario: Scenario, meshcat=None, gamma_source=None, fd_source
             scenario's schedule.
         fd_source: the same for f_d (N); default the scenario's constant f_d.
         log: add VectorLogSink loggers.
+        extend: called as extend(builder, pd) just before Build, with the PinchDiagram so far
+            (pd.diagram is None then; pd.ports, pd.controller, pd.loggers, pd.gamma_port and
+            pd.fd_port are set): add your own systems (a disturbance, a logger, ...) and
+            connect them to those ports. What it returns is ignored.
     """
     s = scenario
     builder = DiagramBuilder()
@@ -101,9 +108,13 @@ def build_diagram(scenario: Scenario, meshcat=None, gamma_source=None, fd_source
         from .visualize import add_visualization
 
         visualization = add_visualization(builder, ports, s, meshcat)
-    diagram = builder.Build()
-    diagram.set_name(f"drake_pinch[{s.name}, {backend.name}]")
-    return PinchDiagram(diagram, backend, controller, source, loggers, meshcat, visualization)
+    pd = PinchDiagram(None, backend, controller, source, loggers, meshcat, visualization,
+                      gamma_port=gamma_source, fd_port=fd_source)
+    if extend is not None:
+        extend(builder, pd)
+    pd.diagram = builder.Build()
+    pd.diagram.set_name(f"drake_pinch[{s.name}, {backend.name}]")
+    return pd
 
 
 def _source_port(builder: DiagramBuilder, source):
@@ -233,15 +244,27 @@ def simulate(scenario: Scenario, meshcat=None, progress: bool | None = None,
         monitor._print(context.get_time(), wall, end="\n")
     if html is not None:
         pd.visualization.write_html(html)
+    result = result_from_logs(pd, context, s, init, status=monitor.status,
+                              status_time=monitor.status_time, status_message=monitor.message,
+                              wall_time_s=wall)
+    result.summary = summarize(result)
+    return result
+
+
+def result_from_logs(pd: PinchDiagram, context, scenario: Scenario,
+                     init: InitialState | None = None, **fields) -> Result:
+    """A Result of what pd's loggers hold in the root `context` (built with log=True).
+
+    Args:
+        init: the InitialState (its forces become Result.initial_forces).
+        **fields: more Result fields (status, status_time, status_message, wall_time_s).
+    """
     logs = {k: v.FindLog(context) for k, v in pd.loggers.items()}
     n = min(log.num_samples() for log in logs.values())
     t = logs["finger_state"].sample_times()[:n]
     data = {k: log.data()[:, :n].T for k, log in logs.items()}
-    result = Result(
-        scenario=s, t=t, finger_state=data["finger_state"], object_state=data["object_state"],
-        torque=data["torque"], gamma=data["gamma"][:, 0], contacts=data["contacts"],
-        energy=data.get("energy", np.zeros((0, 0))), status=monitor.status,
-        status_time=monitor.status_time, status_message=monitor.message, wall_time_s=wall,
-        initial_forces=[float(f) for f in init.forces])
-    result.summary = summarize(result)
-    return result
+    return Result(
+        scenario=scenario, t=t, finger_state=data["finger_state"],
+        object_state=data["object_state"], torque=data["torque"], gamma=data["gamma"][:, 0],
+        contacts=data["contacts"], energy=data.get("energy", np.zeros((0, 0))),
+        initial_forces=[] if init is None else [float(f) for f in init.forces], **fields)

@@ -3,7 +3,7 @@
 The Meshcat page gets two sliders and two buttons:
 
 - ``γ_s (deg)`` (-90...90) and ``f_d (N)`` (0.5...8) feed the controller's gamma_s and f_d inputs
-  (and the rolling backend's) through :class:`SliderSource` systems; they start at the
+  (and a backend's observers) through :class:`SliderSource` systems; they start at the
   scenario's γ_s(0) and f_d. The scenario's γ_s schedule is not used: the slider is the schedule.
 - ``Stop`` ends the view; ``Reset`` puts the fingers and the object back in the scenario's initial
   state (sim.initial_state, solved once) at t = 0, keeping the slider values.
