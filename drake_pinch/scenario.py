@@ -130,7 +130,7 @@ def _default_plant() -> MultibodyPlantConfig:
 SIMULATION_ALIASES = {"time_step": ("plant", "time_step"), "accuracy": ("simulator", "accuracy")}
 
 
-@dataclass
+@dataclass(eq=False)
 class Simulation:
     """How a run is simulated.
 
@@ -153,6 +153,18 @@ class Simulation:
     progress: bool = True
     time_step: float | None = None  # deprecated alias of plant.time_step (s)
     accuracy: float | None = None  # deprecated alias of simulator.accuracy
+
+    def __eq__(self, other) -> bool:
+        # Drake's config classes compare by identity: compare their fields instead.
+        if not isinstance(other, Simulation):
+            return NotImplemented
+        return all(_config_values(getattr(self, f.name)) == _config_values(getattr(other, f.name))
+                   for f in dataclasses.fields(self))
+
+
+def _config_values(value):
+    fields = getattr(type(value), "__fields__", None)
+    return value if fields is None else tuple(getattr(value, f.name) for f in fields)
 
 
 @dataclass
