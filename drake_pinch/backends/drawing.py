@@ -8,11 +8,18 @@ finger_state (12) and object_state (6) ports to that plant's generalized positio
 ``MultibodyPositionToGeometryPose`` turns them into the SceneGraph's frame poses (the idiom of
 RussTedrake/manipulation's hardware-station interface, for bodies a station does not simulate).
 The MeshcatVisualizer then draws the same bodies, colours and sizes on every backend.
+
+The drawing's copy of the SDFormat leaves out the ``drake:compliant_hydroelastic`` /
+``drake:rigid_hydroelastic`` tags: SceneGraph would build the tips' tetrahedral meshes for them
+(~0.4 s per finger), which only a hydroelastic contact model needs. The proximity geometry (the
+hidden ``/drake/proximity`` layer) is then the collision spheres and the object's shape.
 """
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from pydrake.geometry import SceneGraph
@@ -43,9 +50,13 @@ class Drawing:
     to_pose: MultibodyPositionToGeometryPose
 
 
-def load_pinch_models(plant: MultibodyPlant, scenario):
+def load_pinch_models(plant: MultibodyPlant, scenario, hydroelastic: bool = True):
     """Adds the two fingers (welded at x = 0 and x = fingers.spacing) and the object (on the
     PlanarJoint "object_planar") of `scenario` to an unfinalized `plant`.
+
+    Args:
+        hydroelastic: keep the models' hydroelastic contact properties; False leaves the
+            compliance tags out (geometry for drawing only, module docstring).
 
     Returns:
         (finger model instances, the object's PlanarJoint).
@@ -54,23 +65,31 @@ def load_pinch_models(plant: MultibodyPlant, scenario):
     sources = model_sources(s)
     fingers = []
     for i, x in enumerate((0.0, s.fingers.spacing)):
-        (inst,) = _load(plant, sources["finger"], f"finger{i + 1}")
+        (inst,) = _load(plant, sources["finger"], f"finger{i + 1}", hydroelastic)
         plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base", inst),
                          RigidTransform([x, 0.0, 0.0]))
         fingers.append(inst)
-    (obj_inst,) = _load(plant, sources["object"], "")
+    (obj_inst,) = _load(plant, sources["object"], "", hydroelastic)
     obj_body = plant.GetBodyByName("object", obj_inst)
     planar = plant.AddJoint(PlanarJoint("object_planar", plant.world_frame(),
                                         obj_body.body_frame(), damping=[0.0, 0.0, 0.0]))
     return fingers, planar
 
 
-def _load(plant, source: str, prefix: str):
+def _load(plant, source: str, prefix: str, hydroelastic: bool = True):
     parser = Parser(plant, prefix) if prefix else Parser(plant)
     parser.package_map().Add(PACKAGE, str(MODELS_DIR))
-    if source.startswith("package://"):
-        return parser.AddModels(url=source)
-    return parser.AddModels(file_name=source)
+    if hydroelastic:
+        if source.startswith("package://"):
+            return parser.AddModels(url=source)
+        return parser.AddModels(file_name=source)
+    package = f"package://{PACKAGE}/"
+    path = MODELS_DIR / source[len(package):] if source.startswith(package) else Path(source)
+    text = re.sub(r"<drake:(compliant|rigid)_hydroelastic\s*/>", "", path.read_text())
+    # Parsed from a string, a relative mesh URI needs its folder.
+    text = re.sub(r"<uri>([^:<]+)</uri>",
+                  lambda m: f"<uri>file://{(path.parent / m.group(1)).resolve()}</uri>", text)
+    return parser.AddModelsFromString(text, "sdf")
 
 
 class PinchPositions(LeafSystem):
@@ -103,7 +122,7 @@ def add_drawing(builder, scenario, finger_state, object_state) -> Drawing:
     plant = MultibodyPlant(time_step=0.0)
     plant.set_name("drawing_plant")
     plant.RegisterAsSourceForSceneGraph(scene_graph)
-    fingers, planar = load_pinch_models(plant, scenario)
+    fingers, planar = load_pinch_models(plant, scenario, hydroelastic=False)
     plant.Finalize()
     positions = builder.AddSystem(PinchPositions(plant, fingers, planar))
     positions.set_name("drawing_positions")
