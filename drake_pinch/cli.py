@@ -121,26 +121,28 @@ def _output_folder(out: Path, option: str) -> str | None:
 
 
 def _apply_overrides(s, args):
-    """The command-line overrides, then the whole validation (cost bounds unless --force)."""
-    from .scenario import validate
+    """The command-line overrides, then the whole validation (cost bounds unless --force);
+    returns a validated copy."""
+    from .gamma import PAPER_TRANSITION
+    from .scenario import scenario_variant
 
     if args.gamma_deg is not None and args.transition:
         raise ValueError("--gamma-deg and --transition exclude each other")
+    changes = {}
     if args.gamma_deg is not None:
-        s.controller.gamma.kind = "constant"
-        s.controller.gamma.gamma_deg = args.gamma_deg
+        changes["controller.gamma.kind"] = "constant"
+        changes["controller.gamma.gamma_deg"] = args.gamma_deg
     if args.transition:
-        g = s.controller.gamma
-        g.kind, g.from_deg, g.to_deg, g.t0, g.rate = "transition", 90.0, 0.0, 2.0, 10.0
+        changes["controller.gamma"] = PAPER_TRANSITION
     if args.duration is not None:
-        s.simulation.duration = args.duration
+        changes["simulation.duration"] = args.duration
     if args.backend is not None:
-        s.simulation.backend = args.backend
+        changes["simulation.backend"] = args.backend
     if getattr(args, "time_step", None) is not None:
-        s.simulation.time_step = args.time_step
+        changes["simulation.plant.time_step"] = args.time_step
     if args.no_progress:
-        s.simulation.progress = False
-    return validate(s, force=getattr(args, "force", False))
+        changes["simulation.progress"] = False
+    return scenario_variant(s, changes, force=getattr(args, "force", False))
 
 
 def cmd_list(args) -> int:
@@ -259,6 +261,14 @@ def cmd_reproduce(args) -> int:
     return EXIT_OK
 
 
+def _description() -> str:
+    """The package's one-line description (drake_pinch/__init__.py), on Drake."""
+    from . import __doc__ as package_doc
+
+    line = package_doc.splitlines()[0].split(": ", 1)[-1].rstrip(".")
+    return f"{line[0].upper()}{line[1:]}, on Drake."
+
+
 def build_parser() -> argparse.ArgumentParser:
     from .backends import backend_names
 
@@ -267,8 +277,7 @@ def build_parser() -> argparse.ArgumentParser:
                         help="show Python tracebacks on errors")
     p = _Parser(
         prog="drake-pinch", parents=[common],
-        description="Stable pinching with rolling soft tips (Psomopoulou et al., Robotica 2018) "
-                    "on Drake.")
+        description=_description())
     sub = p.add_subparsers(dest="command", required=True)
 
     r = sub.add_parser("run", parents=[common],
@@ -311,14 +320,17 @@ def build_parser() -> argparse.ArgumentParser:
 
     rp = sub.add_parser("reproduce", parents=[common],
                         help="run every Section 6 case and draw Figs. 2-16")
-    rp.add_argument("--backend", choices=("rolling", "hydroelastic", "both"),  # reproduce.BACKENDS
-                    default="rolling", help="plant backend(s) (default rolling, the paper's model)")
+    from .reproduce import BACKENDS
+
+    # BACKENDS lists the planar plants of Section 6, the paper's own model last.
+    rp.add_argument("--backend", choices=(*BACKENDS, "both"), default=BACKENDS[-1],
+                    help=f"plant backend(s) (default {BACKENDS[-1]}, the paper's model)")
     rp.add_argument("--out", default="runs/reproduce", help="output folder")
     rp.add_argument("--jobs", type=_positive_int,
                     help="parallel processes, >= 1 (default: all cores)")
     rp.add_argument("--only", nargs="+", metavar="CASE",
-                    help="only these cases, by whole name (e.g. halfdisk-gamma0-rolling; "
-                         "shape-gamma<deg>-backend or shape-transition-backend)")
+                    help="only these cases, by whole name: shape-gamma<deg>-backend or "
+                         f"shape-transition-backend (e.g. halfdisk-gamma0-{BACKENDS[-1]})")
     rp.add_argument("--html", action="store_true", help="also write a Meshcat recording per case")
     rp.set_defaults(func=cmd_reproduce)
 

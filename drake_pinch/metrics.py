@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from .backends import CONTACT_SIZE, backend_class
-from .initial import finger_models
+from .kinematics import finger_models
 from .result import Result, ResultFileError
 
 

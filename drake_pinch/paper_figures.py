@@ -15,7 +15,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Ellipse, Polygon
 
-from .initial import finger_models
+from .kinematics import finger_models
 from .metrics import Series, series
 from .profiles import profile_for
 from .result import Result

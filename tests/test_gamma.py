@@ -6,8 +6,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 
-from drake_pinch.gamma import gamma_trajectory
-from drake_pinch.scenario import Gamma, gamma_at
+from drake_pinch.gamma import gamma_at, gamma_trajectory
+from drake_pinch.scenario import Gamma
 
 
 def _simulate_source(g, duration):

@@ -22,7 +22,8 @@ from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
 from drake_pinch.backends import Sources
 from drake_pinch.backends.rolling import ENERGY_FIELDS, RollingBackend, RollingPinchPlant
 from drake_pinch.controller import PinchController
-from drake_pinch.initial import finger_models, solve_initial_state
+from drake_pinch.initial import solve_initial_state
+from drake_pinch.kinematics import finger_models
 from drake_pinch.scenario import Scenario
 
 V, W_INTEGRAL, RESIDUAL, BALANCE = (ENERGY_FIELDS.index(n) for n in
