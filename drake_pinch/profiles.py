@@ -8,7 +8,9 @@ origin is the centre of mass of the (uniform) lamina; the boundary runs counter-
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -188,10 +190,104 @@ class Profile:
             )
         return np.array([max(xs) if side > 0 else min(xs), y])
 
+    def fast(self) -> FastProfile:
+        """The same query with plain floats (FastProfile), built once per profile."""
+        if getattr(self, "_fast", None) is None:
+            self._fast = FastProfile(self)
+        return self._fast
+
     @property
     def extent(self) -> tuple[np.ndarray, np.ndarray]:
         P = self.polygon(256)
         return P.min(0), P.max(0)
+
+
+class NearestPoint(NamedTuple):
+    """A FastProfile query's answer (floats, profile frame).
+
+    Attributes:
+        d: signed distance from the query point to the boundary (negative inside), m.
+        cx, cy: the nearest boundary point.
+        nx, ny: the outward unit normal there (at a vertex: the direction to the point).
+        rho: the boundary's radius of curvature there: inf on a straight edge, 0 at a vertex.
+    """
+
+    d: float
+    cx: float
+    cy: float
+    nx: float
+    ny: float
+    rho: float
+
+
+_INF = math.inf
+_NAN_QUERY = NearestPoint(math.nan, math.nan, math.nan, math.nan, math.nan, _INF)
+_new_point = tuple.__new__
+
+
+class FastProfile:
+    """Profile.query with plain floats: the same nearest-point query as Profile.query, for the
+    rolling plant's derivative (Profile.query works on numpy arrays and takes ~50 µs; this
+    takes a few). A test checks that the two agree. Build it with Profile.fast()."""
+
+    def __init__(self, profile: Profile):
+        self.lines = []  # (ax, ay, ex, ey, 1/|e|², outward nx, ny): from a to a + e
+        self.arcs = []  # (cx, cy, R, a0, a1), counter-clockwise from a0 to a1
+        for e in profile.edges:
+            if isinstance(e, Line):
+                ax, ay = float(e.p0[0]), float(e.p0[1])
+                ex, ey = float(e.p1[0]) - ax, float(e.p1[1]) - ay
+                le = math.hypot(ex, ey)
+                # Outward normal: to the right of the direction (the interior lies left).
+                self.lines.append((ax, ay, ex, ey, 1.0 / (le * le), ey / le, -ex / le))
+            elif isinstance(e, Arc):
+                self.arcs.append((float(e.center[0]), float(e.center[1]), float(e.radius),
+                                  float(e.a0), float(e.a1)))
+            else:  # pragma: no cover
+                raise TypeError(f"unknown edge type {type(e).__name__}")
+
+    def query(self, px: float, py: float) -> NearestPoint:
+        """The boundary point nearest to (px, py). The nearest point of an inside point of a
+        convex profile is never a vertex; a point that is not finite (an integrator's diverging
+        trial step) gives NaNs."""
+        best = _INF
+        out = _NAN_QUERY
+        for ax, ay, ex, ey, inv, nx, ny in self.lines:
+            s = ((px - ax) * ex + (py - ay) * ey) * inv
+            if s <= 0.0 or s >= 1.0:
+                cx, cy = (ax, ay) if s <= 0.0 else (ax + ex, ay + ey)
+                d2 = (px - cx) ** 2 + (py - cy) ** 2
+                if d2 < best:
+                    d = math.sqrt(d2)
+                    if d > 0.0:
+                        best, out = d2, (d, cx, cy, (px - cx) / d, (py - cy) / d, 0.0)
+                    else:
+                        best, out = d2, (0.0, cx, cy, nx, ny, 0.0)
+            else:
+                cx, cy = ax + s * ex, ay + s * ey
+                d = (px - cx) * nx + (py - cy) * ny
+                if d * d < best:
+                    best, out = d * d, (d, cx, cy, nx, ny, _INF)
+        for ccx, ccy, R, a0, a1 in self.arcs:
+            a = math.atan2(py - ccy, px - ccx)
+            a = a0 + (a - a0) % (2.0 * math.pi)
+            if a <= a1:
+                ux, uy = math.cos(a), math.sin(a)
+                cx, cy = ccx + R * ux, ccy + R * uy
+                d = math.hypot(px - ccx, py - ccy) - R
+                if d * d < best:
+                    best, out = d * d, (d, cx, cy, ux, uy, R)
+            else:
+                for aa in (a0, a1):
+                    cx, cy = ccx + R * math.cos(aa), ccy + R * math.sin(aa)
+                    d2 = (px - cx) ** 2 + (py - cy) ** 2
+                    if d2 < best:
+                        d = math.sqrt(d2)
+                        if d > 0.0:
+                            best, out = d2, (d, cx, cy, (px - cx) / d, (py - cy) / d, 0.0)
+                        else:
+                            best, out = d2, (0.0, cx, cy, math.cos(aa), math.sin(aa), 0.0)
+        return _new_point(NearestPoint, out)
 
 
 def rectangle(width: float, height: float) -> Profile:

@@ -20,9 +20,10 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
 
 from drake_pinch.backends import Sources
-from drake_pinch.backends.rolling import ENERGY_FIELDS, RollingBackend, RollingPinchPlant
+from drake_pinch.backends.rolling import RollingBackend, RollingPinchPlant
 from drake_pinch.controller import PinchController
 from drake_pinch.initial import finger_models, solve_initial_state
+from drake_pinch.lyapunov import ENERGY_FIELDS
 from drake_pinch.scenario import Scenario
 
 V, W_INTEGRAL, RESIDUAL, BALANCE = (ENERGY_FIELDS.index(n) for n in
@@ -103,17 +104,17 @@ def test_constraint_rates_match_finite_differences():
         xd = rng.uniform(-1, 1, 9) * np.r_[[3.0] * 6, 0.05, 0.05, 3.0]
 
         def evaluate(y, plant=plant, xd=xd):
-            return plant._evaluate(list(np.concatenate([y, xd, [0.0]])), [0.0] * 6, False)
+            return plant._evaluate(list(np.concatenate([y, xd])))
 
-        contacts = evaluate(x)["contacts"]
+        contacts = evaluate(x).contacts
         h = 1e-6
         rows = [plant.constraint_rows(np.concatenate([x + sgn * h * xd, xd])) for sgn in (1, -1)]
         Adot_fd = (rows[0] - rows[1]) / (2 * h) @ xd
-        dx = [np.array([c[4] for c in evaluate(x + sgn * h * xd)["contacts"]]) for sgn in (1, -1)]
+        dx = [np.array([c.dx for c in evaluate(x + sgn * h * xd).contacts]) for sgn in (1, -1)]
         Dxd_fd = (dx[0] - dx[1]) / (2 * h)
         for i, c in enumerate(contacts):
-            assert c[6] == pytest.approx(Adot_fd[i], rel=1e-6, abs=1e-9), (shape, i)
-            assert c[5] == pytest.approx(Dxd_fd[i], rel=1e-6, abs=1e-9), (shape, i)
+            assert c.adot == pytest.approx(Adot_fd[i], rel=1e-6, abs=1e-9), (shape, i)
+            assert c.dxd == pytest.approx(Dxd_fd[i], rel=1e-6, abs=1e-9), (shape, i)
 
 
 @pytest.mark.parametrize("case", sorted(CASES))
@@ -176,3 +177,29 @@ def test_equilibrium(case):
     assert e["force"].max() <= 1e-4
     assert np.degrees(e["orientation"]).max() <= 1e-3
     assert e["deformation"].max() <= 1e-9
+
+
+def test_plant_terms_and_monitor():
+    """The plant's energy_terms hold K = ½ ẋᵀ M_s ẋ and Δẋ_i; the plant reads no controller
+    parameter (its only input is the torque); the monitor's W is k_v |q̇|² + ξ Σ Δẋ_i²."""
+    from drake_pinch.lyapunov import LyapunovMonitor
+
+    s = _scenario("halfdisk", [0.004, -0.004])
+    plant = RollingPinchPlant(s)
+    assert [plant.get_input_port(i).get_name() for i in range(plant.num_input_ports())] == [
+        "torque"]
+    q, x_o = _initial_pose(s)
+    rng = np.random.default_rng(5)
+    v = rng.uniform(-1, 1, 9) * np.r_[[3.0] * 6, 0.05, 0.05, 3.0]
+    x = np.concatenate([q, x_o, v])
+    kin, dxd1, dxd2, resid = plant.energy_terms(x)
+    assert kin == pytest.approx(0.5 * v @ plant.mass_matrix(x) @ v, rel=1e-12)
+    G = plant.constraint_rows(x)
+    assert resid == pytest.approx(np.abs(G @ v).max(), rel=1e-12)
+    ev = plant._evaluate(list(x))
+    assert (dxd1, dxd2) == (ev.contacts[0].dxd, ev.contacts[1].dxd)
+    finger_state = x[np.r_[0:6, 9:15]]
+    e = LyapunovMonitor(s).energy(finger_state, np.zeros(14), [kin, dxd1, dxd2, resid], 0.0,
+                                  0.0, s.controller.f_d)
+    W = s.controller.k_v * (v[:6] @ v[:6]) + s.tips.damping * (dxd1**2 + dxd2**2)
+    assert e[ENERGY_FIELDS.index("W")] == pytest.approx(W, rel=1e-12)

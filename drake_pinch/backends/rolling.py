@@ -19,29 +19,24 @@ entries of (5) and (10) are the opposite of the printed ones:
     D_i3 = [-n_iᵀ, -n_iᵀ p̂_oci] = [-n_iᵀ, t_iᵀ p_oci].
 The force on the object from tip i is n_i f_i + t_i λ_i. The law (7) is used as printed (f_i is
 not clamped at 0), so the Lyapunov balance (32)-(33), V(t) + ∫W dt = V(0) for a constant γ_s, holds
-exactly; it is the "energy" output below. A tip whose centre leaves the object's r-neighbourhood
-(Δx_i ≤ 0) has neither force nor constraint.
+exactly; drake_pinch.lyapunov.LyapunovMonitor watches it (RollingBackend.add_observers adds it).
+A tip whose centre leaves the object's r-neighbourhood (Δx_i ≤ 0) has neither force nor constraint.
 
-Finger dynamics M_i(q), C_i(q, q̇)q̇ are the closed-form planar-chain expressions (COM at
-mid-link, the scenario's central inertias), written with plain floats: per derivative this
-system does a few hundred float operations and no MultibodyPlant work.
+Finger dynamics M_i(q), C_i(q, q̇)q̇ are the closed-form planar-chain expressions of
+drake_pinch.chain; the contact geometry is the profile's FastProfile query. Per derivative this
+system does a few hundred float operations and no MultibodyPlant work; the model's evaluation at
+a state is a cache entry, computed once however many ports read it.
 
 Ports of the system (`RollingPinchPlant`):
     Input  "torque" (6): joint torques [u1; u2] (the controller's full eq. (11), damping included:
         this backend is continuous, so implicit_damping is False).
-    Input  "gamma_s" (1): γ_s, used only by the "energy" output (z = 1 - cos φ, φ = φ2 - φ1 - γ_s).
-        The builder of the diagram must connect it to the same source as the controller's
-        "gamma_s"; left unconnected, γ_s(t) of scenario.controller.gamma is used.
-    Input  "f_d" (1, optional): f_d for the "energy" output; scenario.controller.f_d when
-        unconnected. Connect it to the controller's f_d source if that one is connected.
     Output "finger_state" (12), "object_state" (6), "contacts" (14): layout of
         drake_pinch.backends (λ_i needs the torque input: "contacts" has direct feedthrough).
-    Output "energy" (ENERGY_SIZE), ENERGY_FIELDS:
-        [V, W, ∫W dt, residual, V + ∫W dt, kinetic, f_d |p_t1 - p_t2|, f_d r z, b_1 + b_2]
-        V of eq. (32) (J), W of eq. (33) (W), ∫₀ᵗ W dt (J, a state of this system, zeroed by
-        set_state), residual = max_i |A_iᵀ ẋ| (m/s), then V's four terms.
+    Output "energy_terms" (4), lyapunov.PLANT_TERMS: [K, Δẋ_1, Δẋ_2, residual], the kinetic
+        energy (J), the tips' deformation rates (m/s, 0 where a tip does not touch) and the
+        constraint residual max_i |A_iᵀ ẋ| (m/s): what only the plant knows of V and W.
 
-State: continuous, [x (9), ẋ (9), ∫W dt (1)].
+State: continuous, [x (9), ẋ (9)].
 
 `RollingBackend` (registry name "rolling") adds it to a diagram; `configure_simulator(simulator,
 scenario)` chooses the integrator measured fastest for it (see INTEGRATOR below).
@@ -50,18 +45,21 @@ scenario)` chooses the integrator measured fastest for it (see INTEGRATOR below)
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
+from pydrake.common.value import Value
 from pydrake.systems.analysis import ResetIntegratorFromFlags
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
-from ..profiles import Arc, Line, moment_of_inertia, profile_for
-from ..scenario import Scenario, gamma_at
+from ..chain import FingerDynamics, chain_coefficients, finger_dynamics, mat_vec
+from ..lyapunov import ENERGY_FIELDS, ENERGY_SIZE, PLANT_TERMS, LyapunovMonitor
+from ..profiles import moment_of_inertia, profile_for
+from ..scenario import Scenario
 from . import CONTACT_SIZE, Backend, PlantPorts, Sources
 
-ENERGY_FIELDS = ("V", "W", "W_integral", "residual", "V_plus_W_integral", "kinetic", "grip",
-                 "orientation", "tips")
-ENERGY_SIZE = len(ENERGY_FIELDS)
+__all__ = ["ENERGY_FIELDS", "ENERGY_SIZE", "RollingBackend", "RollingPinchPlant",
+           "configure_simulator"]
 
 #: Integration schemes set by configure_simulator. Measured on the default scenario (5 s, both
 #: objects): at accuracy 1e-6..1e-8 bogacki_shampine3 is the fastest (the step is bounded by the
@@ -79,168 +77,60 @@ MIN_STEP = 1e-10
 BAUMGARTE = 50.0
 
 _INF = math.inf
-_NAN_QUERY = (math.nan,) * 5 + (_INF,)
 _FINGER_STATE = np.r_[0:6, 9:15]
 _OBJECT_STATE = np.r_[6:9, 15:18]
 
 
-class _FastProfile:
-    """Nearest-point queries on a convex profile with plain floats (Profile.query takes
-    ~50 µs; it also returns the edge normal, and a wrong sign, for an outside point whose
-    nearest boundary point is a vertex)."""
+class Contact(NamedTuple):
+    """Geometry and constraint rows of one touching tip (RollingPinchPlant._contact).
 
-    def __init__(self, profile):
-        self.lines = []  # (ax, ay, ex, ey, 1/|e|², outward nx, ny): from a to a + e
-        self.arcs = []  # (cx, cy, R, a0, a1), counter-clockwise from a0 to a1
-        for e in profile.edges:
-            if isinstance(e, Line):
-                ax, ay = float(e.p0[0]), float(e.p0[1])
-                ex, ey = float(e.p1[0]) - ax, float(e.p1[1]) - ay
-                le = math.hypot(ex, ey)
-                # Outward normal: to the right of the direction (the interior lies left).
-                self.lines.append((ax, ay, ex, ey, 1.0 / (le * le), ey / le, -ex / le))
-            elif isinstance(e, Arc):
-                self.arcs.append((float(e.center[0]), float(e.center[1]), float(e.radius),
-                                  float(e.a0), float(e.a1)))
-            else:  # pragma: no cover
-                raise TypeError(f"unknown edge type {type(e).__name__}")
-
-    def query(self, px, py):
-        """Returns (d, cx, cy, nx, ny, rho): the signed distance from p to the boundary
-        (negative inside), the nearest boundary point c, the outward normal there and the
-        boundary's radius of curvature (inf on a straight edge, 0 at a vertex). The nearest
-        point of an inside point of a convex profile is never a vertex."""
-        best = _INF
-        out = _NAN_QUERY  # p is not finite (an integrator's diverging trial step)
-        for ax, ay, ex, ey, inv, nx, ny in self.lines:
-            s = ((px - ax) * ex + (py - ay) * ey) * inv
-            if s <= 0.0 or s >= 1.0:
-                cx, cy = (ax, ay) if s <= 0.0 else (ax + ex, ay + ey)
-                d2 = (px - cx) ** 2 + (py - cy) ** 2
-                if d2 < best:
-                    d = math.sqrt(d2)
-                    if d > 0.0:
-                        best, out = d2, (d, cx, cy, (px - cx) / d, (py - cy) / d, 0.0)
-                    else:
-                        best, out = d2, (0.0, cx, cy, nx, ny, 0.0)
-            else:
-                cx, cy = ax + s * ex, ay + s * ey
-                d = (px - cx) * nx + (py - cy) * ny
-                if d * d < best:
-                    best, out = d * d, (d, cx, cy, nx, ny, _INF)
-        for ccx, ccy, R, a0, a1 in self.arcs:
-            a = math.atan2(py - ccy, px - ccx)
-            a = a0 + (a - a0) % (2.0 * math.pi)
-            if a <= a1:
-                ux, uy = math.cos(a), math.sin(a)
-                cx, cy = ccx + R * ux, ccy + R * uy
-                d = math.hypot(px - ccx, py - ccy) - R
-                if d * d < best:
-                    best, out = d * d, (d, cx, cy, ux, uy, R)
-            else:
-                for aa in (a0, a1):
-                    cx, cy = ccx + R * math.cos(aa), ccy + R * math.sin(aa)
-                    d2 = (px - cx) ** 2 + (py - cy) ** 2
-                    if d2 < best:
-                        d = math.sqrt(d2)
-                        if d > 0.0:
-                            best, out = d2, (d, cx, cy, (px - cx) / d, (py - cy) / d, 0.0)
-                        else:
-                            best, out = d2, (0.0, cx, cy, math.cos(aa), math.sin(aa), 0.0)
-        return out
-
-
-def _chain_coefficients(masses, lengths, inertias):
-    """μ_ab of the planar chain in absolute link angles: M_θ[a][b] = μ_ab cos(θ_a - θ_b)."""
-    m, L, inertia = list(masses), list(lengths), list(inertias)
-    lc = [x / 2 for x in L]
-    mu = [[0.0] * 3 for _ in range(3)]
-    for a in range(3):
-        mu[a][a] = inertia[a] + m[a] * lc[a] ** 2 + L[a] ** 2 * sum(m[a + 1:])
-        for b in range(a + 1, 3):
-            mu[a][b] = mu[b][a] = L[a] * (m[b] * lc[b] + L[b] * sum(m[b + 1:]))
-    return mu
-
-
-def _finger(q, v, bx, L, mu):
-    """Kinematics and dynamics of one finger with plain floats.
-
-    Returns (px, py, Jx, Jy, vx, vy, bias_x, bias_y, Minv, Cqd, M): the tip centre, the rows
-    of J_v (3 each), the tip velocity, J̇_v q̇, M(q)⁻¹ (3×3), C(q, q̇)q̇ (3) and M(q) (3×3).
-    Closed form in absolute link angles θ_j (L = ½ Σ μ_ab cos(θa - θb) θ̇a θ̇b); checked
-    against MultibodyPlant CalcMassMatrix/CalcBiasTerm (agreement to round-off).
+    Attributes:
+        af, ao: the rolling-constraint row (4)-(5), finger part A_ii (3) and object part A_i3 (3).
+        df, do: the row of Δẋ_i (10), finger part D_ii (3) and object part D_i3 (3).
+        dx, dxd: the deformation Δx_i (m) and its rate Δẋ_i (m/s).
+        adot: the constraint's bias Ȧ_iẋ; av: its residual A_iẋ (m/s).
+        cx, cy: the contact point c_i; nx, ny: the inward normal n_i.
     """
-    L1, L2, L3 = L
-    t1 = 0.5 * math.pi + q[0]
-    t2 = t1 + q[1]
-    t3 = t2 + q[2]
-    c1, s1, c2, s2, c3, s3 = (math.cos(t1), math.sin(t1), math.cos(t2), math.sin(t2),
-                              math.cos(t3), math.sin(t3))
-    w1 = v[0]
-    w2 = w1 + v[1]
-    w3 = w2 + v[2]
-    px = bx + L1 * c1 + L2 * c2 + L3 * c3
-    py = L1 * s1 + L2 * s2 + L3 * s3
-    # J_v columns: column k sums links k..3 of L_j e⊥(θ_j), e⊥ = (-sin, cos).
-    j3x, j3y = -L3 * s3, L3 * c3
-    j2x, j2y = j3x - L2 * s2, j3y + L2 * c2
-    j1x, j1y = j2x - L1 * s1, j2y + L1 * c1
-    vx = j1x * v[0] + j2x * v[1] + j3x * v[2]
-    vy = j1y * v[0] + j2y * v[1] + j3y * v[2]
-    bias_x = -(L1 * w1 * w1 * c1 + L2 * w2 * w2 * c2 + L3 * w3 * w3 * c3)
-    bias_y = -(L1 * w1 * w1 * s1 + L2 * w2 * w2 * s2 + L3 * w3 * w3 * s3)
-    # Mass matrix in absolute angles, then M_q = Tᵀ M_θ T (T lower-triangular ones).
-    c12 = c1 * c2 + s1 * s2
-    c13 = c1 * c3 + s1 * s3
-    c23 = c2 * c3 + s2 * s3
-    s12 = s1 * c2 - c1 * s2  # sin(θ1 - θ2)
-    s13 = s1 * c3 - c1 * s3
-    s23 = s2 * c3 - c2 * s3
-    m11, m22, m33 = mu[0][0], mu[1][1], mu[2][2]
-    m12, m13, m23 = mu[0][1] * c12, mu[0][2] * c13, mu[1][2] * c23
-    # h_θa = Σ_b μ_ab sin(θa - θb) w_b²
-    h1 = mu[0][1] * s12 * w2 * w2 + mu[0][2] * s13 * w3 * w3
-    h2 = -mu[0][1] * s12 * w1 * w1 + mu[1][2] * s23 * w3 * w3
-    h3 = -mu[0][2] * s13 * w1 * w1 - mu[1][2] * s23 * w2 * w2
-    # M_q[i][j] = Σ_{a≥i, b≥j} M_θ[a][b]
-    r3 = (m13, m23, m33)  # row 3 of M_θ
-    r23 = (m12 + m13, m22 + m23, m23 + m33)  # rows 2 + 3
-    a33 = r3[2]
-    a23 = r3[1] + r3[2]
-    a13 = r3[0] + r3[1] + r3[2]
-    a22 = r23[1] + r23[2]
-    a12 = r23[0] + r23[1] + r23[2]
-    a11 = (m11 + m12 + m13) + a12
-    # Symmetric 3×3 inverse by cofactors.
-    k11 = a22 * a33 - a23 * a23
-    k12 = a13 * a23 - a12 * a33
-    k13 = a12 * a23 - a13 * a22
-    k22 = a11 * a33 - a13 * a13
-    k23 = a12 * a13 - a11 * a23
-    k33 = a11 * a22 - a12 * a12
-    inv_det = 1.0 / (a11 * k11 + a12 * k12 + a13 * k13)
-    Minv = ((k11 * inv_det, k12 * inv_det, k13 * inv_det),
-            (k12 * inv_det, k22 * inv_det, k23 * inv_det),
-            (k13 * inv_det, k23 * inv_det, k33 * inv_det))
-    Cqd = (h1 + h2 + h3, h2 + h3, h3)
-    M = ((a11, a12, a13), (a12, a22, a23), (a13, a23, a33))
-    return px, py, (j1x, j2x, j3x), (j1y, j2y, j3y), vx, vy, bias_x, bias_y, Minv, Cqd, M
+
+    af: tuple[float, float, float]
+    ao: tuple[float, float, float]
+    df: tuple[float, float, float]
+    do: tuple[float, float, float]
+    dx: float
+    dxd: float
+    adot: float
+    av: float
+    cx: float
+    cy: float
+    nx: float
+    ny: float
 
 
-def _mv(A, x):
-    return (A[0][0] * x[0] + A[0][1] * x[1] + A[0][2] * x[2],
-            A[1][0] * x[0] + A[1][1] * x[1] + A[1][2] * x[2],
-            A[2][0] * x[0] + A[2][1] * x[1] + A[2][2] * x[2])
+class Evaluation(NamedTuple):
+    """One evaluation of the model at a state (RollingPinchPlant._evaluate).
+
+    Attributes:
+        fks: FingerDynamics per finger.
+        contacts: Contact per tip, None where it does not touch.
+        forces: the normal forces f_i (7) (0 where a tip does not touch).
+    """
+
+    fks: tuple[FingerDynamics, FingerDynamics]
+    contacts: tuple[Contact | None, Contact | None]
+    forces: tuple[float, float]
+
+
+_new = tuple.__new__  # builds a NamedTuple without its Python-level __new__ (hot path)
 
 
 class RollingPinchPlant(LeafSystem):
     """Two soft-tipped fingers rolling on a rigid planar object, eq. (1)-(10).
 
-    See the module docstring for the ports, the state and the energy layout.
+    See the module docstring for the ports and the state.
 
     Args:
-        scenario: fingers, tips (radius, stiffness k, damping ξ), object and controller (f_d,
-            k_v and γ_s for the energy output) are read from it.
+        scenario: fingers, tips (radius, stiffness k, damping ξ) and object are read from it
+            (no controller parameter).
         baumgarte: κ (1/s) of the constraint stabilisation.
     """
 
@@ -252,48 +142,45 @@ class RollingPinchPlant(LeafSystem):
         self.k = float(s.tips.stiffness)
         self.xi = float(s.tips.damping)
         self.kappa = float(baumgarte)
-        self.f_d = float(s.controller.f_d)
-        self.k_v = float(s.controller.k_v)
         self.L = tuple(float(x) for x in s.fingers.lengths)
         self.bases = (0.0, float(s.fingers.spacing))
-        self.mu = _chain_coefficients(s.fingers.masses, s.fingers.lengths, s.fingers.inertias)
+        self.mu = chain_coefficients(s.fingers.masses, s.fingers.lengths, s.fingers.inertias)
         self.profile = profile_for(s.object)
-        self._geo = _FastProfile(self.profile)
+        self._geo = self.profile.fast()
         self.m_o = float(s.object.mass)
         self.I_o = float(moment_of_inertia(self.profile, s.object.mass))
 
-        self.DeclareContinuousState(9, 9, 1)
+        self.DeclareContinuousState(9, 9, 0)
         self._torque = self.DeclareVectorInputPort("torque", 6)
-        self._gamma = self.DeclareVectorInputPort("gamma_s", 1)
-        self._fd = self.DeclareVectorInputPort("f_d", 1)
-        # Time is a prerequisite of the state outputs although they do not use it: Drake's
-        # error-controlled integrators restore xc after a rejected step through a live
-        # reference (no out-of-date notice), together with a time change that does notify.
-        # Without the time ticket, finger_state would stay at the rejected trial state and
-        # the controller would be evaluated on it (measured with runge_kutta5: NaN blow-up).
+        # Time is a prerequisite of everything computed from the state although nothing uses
+        # it: Drake's error-controlled integrators restore xc after a rejected step through a
+        # live reference (no out-of-date notice), together with a time change that does
+        # notify. Without the time ticket, finger_state would stay at the rejected trial state
+        # and the controller would be evaluated on it (measured with runge_kutta5: NaN blow-up).
         state = {self.time_ticket(), self.xc_ticket()}
+        # The model's evaluation at a state (Evaluation), and with the torques the
+        # accelerations and λ: computed once per state however many ports read them.
+        self._geometry = self.DeclareCacheEntry(
+            "geometry", ValueProducer(allocate=Value[object]().Clone,
+                                      calc=self._calc_geometry), state)
+        torque = {self.input_port_ticket(self._torque.get_index())}
+        self._dynamics = self.DeclareCacheEntry(
+            "dynamics", ValueProducer(allocate=Value[object]().Clone,
+                                      calc=self._calc_dynamics),
+            state | torque | {self._geometry.ticket()})
         self.DeclareVectorOutputPort("finger_state", 12, self._calc_finger_state,
                                      prerequisites_of_calc=state)
         self.DeclareVectorOutputPort("object_state", 6, self._calc_object_state,
                                      prerequisites_of_calc=state)
-        self.DeclareVectorOutputPort(
-            "contacts", 2 * CONTACT_SIZE, self._calc_contacts,
-            prerequisites_of_calc=state | {
-                self.input_port_ticket(self._torque.get_index())})
-        self.DeclareVectorOutputPort(
-            "energy", ENERGY_SIZE, self._calc_energy,
-            prerequisites_of_calc=state | {self.input_port_ticket(self._gamma.get_index()),
-                                   self.input_port_ticket(self._fd.get_index())})
+        self.DeclareVectorOutputPort("contacts", 2 * CONTACT_SIZE, self._calc_contacts,
+                                     prerequisites_of_calc={self._dynamics.ticket()})
+        self.DeclareVectorOutputPort("energy_terms", len(PLANT_TERMS), self._calc_energy_terms,
+                                     prerequisites_of_calc={self._geometry.ticket()})
 
     # ------------------------------------------------------------------------------------------
     # The model.
-    def _contact(self, fk, xo, yo, co, so, vox, voy, wo):
-        """Geometry and constraint rows of one tip; None when it does not touch.
-
-        Returns (A_ii, A_i3, D_ii, D_i3, Δx, Δẋ, Ȧ_iẋ, A_iẋ, cx, cy, nx, ny): the rows of
-        the rolling constraint (4)-(5) and of Δẋ (10) (3 + 3 each), the deformation and its
-        rate, the constraint's bias and residual, the contact point and the inward normal.
-        """
+    def _contact(self, fk: FingerDynamics, xo, yo, co, so, vox, voy, wo) -> Contact | None:
+        """Geometry and constraint rows of one tip (Contact); None when it does not touch."""
         px, py, Jx, Jy, vx, vy, bx, by = fk[:8]
         # Tip centre in the object frame.
         dx, dy = px - xo, py - yo
@@ -328,36 +215,32 @@ class RollingPinchPlant(LeafSystem):
             rvx = vx - (vox - wo * dy)
             rvy = vy - (voy + wo * dx)
             wn = wo - (tx * rvx + ty * rvy) / (rho + rd)
-        phid = fk[11]
+        phid = fk.phid
         cdx = vx - Dxd * nx + rd * wn * tx
         cdy = vy - Dxd * ny + rd * wn * ty
         # Ȧ_i ẋ, with ṫ = -ω_n n, ṅ = ω_n t, d(r - Δx)/dt = -Δẋ.
         Adot = (-wn * n_vt + tx * bx + ty * by - Dxd * phid + wn * (nx * vox + ny * voy)
                 - wo * (wn * t_poc + nx * (cdx - vox) + ny * (cdy - voy)))
         Av = tx * vx + ty * vy + rd * phid - tx * vox - ty * voy - n_poc * wo
-        return Af, Ao, Df, Do, Dx, Dxd, Adot, Av, cx, cy, nx, ny
+        return _new(Contact, (Af, Ao, Df, Do, Dx, Dxd, Adot, Av, cx, cy, nx, ny))
 
-    def _evaluate(self, x, u, want_accel=True):
-        """Everything the ports need, from the state x (19 floats) and torques u (6).
-
-        Returns a dict: fks (per finger, _finger's tuple + φ̇), contacts (per tip, _contact's
-        tuple or None), forces (f_i), and with want_accel also accel (ẍ, 9) and lambda (λ_i).
-        """
+    def _evaluate(self, x) -> Evaluation:
+        """Kinematics, contact geometry and normal forces at the state x (18 floats)."""
         xo, yo, th = x[6], x[7], x[8]
         vox, voy, wo = x[15], x[16], x[17]
         co, so = math.cos(th), math.sin(th)
-        fk1 = _finger(x[0:3], x[9:12], self.bases[0], self.L, self.mu)
-        fk1 += (x[9] + x[10] + x[11],)
-        fk2 = _finger(x[3:6], x[12:15], self.bases[1], self.L, self.mu)
-        fk2 += (x[12] + x[13] + x[14],)
+        fk1 = finger_dynamics(x[0:3], x[9:12], self.bases[0], self.L, self.mu)
+        fk2 = finger_dynamics(x[3:6], x[12:15], self.bases[1], self.L, self.mu)
         c1 = self._contact(fk1, xo, yo, co, so, vox, voy, wo)
         c2 = self._contact(fk2, xo, yo, co, so, vox, voy, wo)
         k, xi = self.k, self.xi
-        f1 = 0.0 if c1 is None else k * c1[4] * c1[4] + xi * c1[5]
-        f2 = 0.0 if c2 is None else k * c2[4] * c2[4] + xi * c2[5]
-        out = {"fks": (fk1, fk2), "contacts": (c1, c2), "forces": (f1, f2)}
-        if not want_accel:
-            return out
+        f1 = 0.0 if c1 is None else k * c1.dx * c1.dx + xi * c1.dxd
+        f2 = 0.0 if c2 is None else k * c2.dx * c2.dx + xi * c2.dxd
+        return _new(Evaluation, ((fk1, fk2), (c1, c2), (f1, f2)))
+
+    def _accelerations(self, ev: Evaluation, u) -> tuple[list, float, float]:
+        """(ẍ (9), λ_1, λ_2) for an evaluation and the torques u (6): eq. (8)-(9), index 1."""
+        (fk1, fk2), (c1, c2), (f1, f2) = ev
         inv_m, inv_I = 1.0 / self.m_o, 1.0 / self.I_o
         kappa = self.kappa
         # Unconstrained accelerations y = M_s⁻¹ ([u - C q̇; 0] - Σ D_iᵀ f_i), the columns
@@ -366,10 +249,10 @@ class RollingPinchPlant(LeafSystem):
         blocks = []
         for fk, c, f, u0, u1, u2 in ((fk1, c1, f1, u[0], u[1], u[2]),
                                      (fk2, c2, f2, u[3], u[4], u[5])):
-            Mi, Cq = fk[8], fk[9]
+            Mi, Cq = fk.minv, fk.cqd
             h0, h1, h2 = u0 - Cq[0], u1 - Cq[1], u2 - Cq[2]
             if c is not None:
-                Df, Do = c[2], c[3]
+                Df, Do = c.df, c.do
                 h0 -= Df[0] * f
                 h1 -= Df[1] * f
                 h2 -= Df[2] * f
@@ -383,7 +266,7 @@ class RollingPinchPlant(LeafSystem):
             if c is None:
                 blocks.append((y, None))
                 continue
-            a0, a1, a2 = c[0]
+            a0, a1, a2 = c.af
             Y = (r0[0] * a0 + r0[1] * a1 + r0[2] * a2,
                  r1[0] * a0 + r1[1] * a1 + r1[2] * a2,
                  r2[0] * a0 + r2[1] * a1 + r2[2] * a2)
@@ -395,13 +278,13 @@ class RollingPinchPlant(LeafSystem):
             if c is None:
                 continue
             y, Y = blocks[i]
-            Af, Ao = c[0], c[1]
+            Af, Ao = c.af, c.ao
             g[i] = (Af[0] * Y[0] + Af[1] * Y[1] + Af[2] * Y[2]
                     + (Ao[0] * Ao[0] + Ao[1] * Ao[1]) * inv_m + Ao[2] * Ao[2] * inv_I)
             rhs[i] = (Af[0] * y[0] + Af[1] * y[1] + Af[2] * y[2]
-                      + Ao[0] * yox + Ao[1] * yoy + Ao[2] * yot + c[6] + kappa * c[7])
+                      + Ao[0] * yox + Ao[1] * yoy + Ao[2] * yot + c.adot + kappa * c.av)
         if c1 is not None and c2 is not None:
-            A1, A2 = c1[1], c2[1]
+            A1, A2 = c1.ao, c2.ao
             g12 = (A1[0] * A2[0] + A1[1] * A2[1]) * inv_m + A1[2] * A2[2] * inv_I
         else:
             g12 = 0.0
@@ -414,34 +297,30 @@ class RollingPinchPlant(LeafSystem):
                 acc.extend(y)
             else:
                 acc.extend((y[0] - Y[0] * lam, y[1] - Y[1] * lam, y[2] - Y[2] * lam))
-                Ao = c[1]
+                Ao = c.ao
                 yox -= Ao[0] * inv_m * lam
                 yoy -= Ao[1] * inv_m * lam
                 yot -= Ao[2] * inv_I * lam
         acc.extend((yox, yoy, yot))
-        out["accel"] = acc
-        out["lambda"] = (lam1, lam2)
-        return out
-
-    def _W(self, x, ev):
-        W = self.k_v * (x[9] * x[9] + x[10] * x[10] + x[11] * x[11] + x[12] * x[12]
-                        + x[13] * x[13] + x[14] * x[14])
-        for c in ev["contacts"]:
-            if c is not None:
-                W += self.xi * c[5] * c[5]
-        return W
+        return acc, lam1, lam2
 
     # ------------------------------------------------------------------------------------------
     # Drake callbacks.
-    def DoCalcTimeDerivatives(self, context, derivatives):
-        x = context.get_continuous_state_vector().CopyToVector().tolist()
-        u = self._torque.Eval(context).tolist()
-        ev = self._evaluate(x, u)
-        xd = x[9:18] + ev["accel"] + [self._W(x, ev)]
-        derivatives.get_mutable_vector().SetFromVector(np.array(xd))
-
     def _state(self, context):
         return context.get_continuous_state_vector().CopyToVector()
+
+    def _calc_geometry(self, context, value):
+        x = self._state(context).tolist()
+        value.set_value((x, self._evaluate(x)))
+
+    def _calc_dynamics(self, context, value):
+        x, ev = self._geometry.Eval(context)
+        value.set_value(self._accelerations(ev, self._torque.Eval(context).tolist()))
+
+    def DoCalcTimeDerivatives(self, context, derivatives):
+        x = self._geometry.Eval(context)[0]
+        acc = self._dynamics.Eval(context)[0]
+        derivatives.get_mutable_vector().SetFromVector(np.array(x[9:18] + acc))
 
     def _calc_finger_state(self, context, output: BasicVector):
         x = self._state(context)
@@ -452,69 +331,52 @@ class RollingPinchPlant(LeafSystem):
         output.SetFromVector(x[_OBJECT_STATE])
 
     def _calc_contacts(self, context, output: BasicVector):
-        x = self._state(context).tolist()
-        u = self._torque.Eval(context).tolist()
-        ev = self._evaluate(x, u)
+        x, ev = self._geometry.Eval(context)
+        _, lam1, lam2 = self._dynamics.Eval(context)
         out = np.zeros(2 * CONTACT_SIZE)
-        for i, (c, fk) in enumerate(zip(ev["contacts"], ev["fks"])):
+        for i, (c, fk, lam) in enumerate(zip(ev.contacts, ev.fks, (lam1, lam2))):
             if c is None:  # separated: no force; Δx = r - distance < 0, nearest point, normal
                 out[CONTACT_SIZE * i:CONTACT_SIZE * (i + 1)] = (0.0, 0.0) + self._gap(fk, x)
             else:
                 out[CONTACT_SIZE * i:CONTACT_SIZE * (i + 1)] = (
-                    ev["forces"][i], ev["lambda"][i], c[8], c[9], c[10], c[11], c[4])
+                    ev.forces[i], lam, c.cx, c.cy, c.nx, c.ny, c.dx)
         output.SetFromVector(out)
 
-    def _gap(self, fk, x):
+    def _gap(self, fk: FingerDynamics, x):
         """(cx, cy, nx, ny, Δx) of a tip that does not touch (Δx = r - distance ≤ 0)."""
         xo, yo, co, so = x[6], x[7], math.cos(x[8]), math.sin(x[8])
-        dx, dy = fk[0] - xo, fk[1] - yo
-        dist, cxo, cyo, nox, noy, _ = self._geo.query(co * dx + so * dy, -so * dx + co * dy)
-        return (xo + co * cxo - so * cyo, yo + so * cxo + co * cyo,
-                -(co * nox - so * noy), -(so * nox + co * noy), self.r - dist)
+        dx, dy = fk.px - xo, fk.py - yo
+        q = self._geo.query(co * dx + so * dy, -so * dx + co * dy)
+        return (xo + co * q.cx - so * q.cy, yo + so * q.cx + co * q.cy,
+                -(co * q.nx - so * q.ny), -(so * q.nx + co * q.ny), self.r - q.d)
 
-    def gamma_s(self, context) -> float:
-        if self._gamma.HasValue(context):
-            return float(self._gamma.Eval(context)[0])
-        return gamma_at(self.scenario.controller.gamma, context.get_time())
-
-    def f_d_of(self, context) -> float:
-        return float(self._fd.Eval(context)[0]) if self._fd.HasValue(context) else self.f_d
-
-    def energy(self, x, gamma_s: float, f_d: float | None = None) -> np.ndarray:
-        """The "energy" output for a state x (19) and γ_s, f_d (see ENERGY_FIELDS)."""
-        f_d = self.f_d if f_d is None else f_d
+    def energy_terms(self, x, ev: Evaluation | None = None) -> np.ndarray:
+        """[K, Δẋ_1, Δẋ_2, residual] (lyapunov.PLANT_TERMS) at the state x (18)."""
         x = list(x)
-        ev = self._evaluate(x, [0.0] * 6, want_accel=False)
-        (fk1, fk2) = ev["fks"]
+        ev = self._evaluate(x) if ev is None else ev
         kin = 0.0
-        for fk, v in ((fk1, x[9:12]), (fk2, x[12:15])):
-            Mv = _mv(fk[10], v)
+        for fk, v in zip(ev.fks, (x[9:12], x[12:15])):
+            Mv = mat_vec(fk.m, v)
             kin += 0.5 * (v[0] * Mv[0] + v[1] * Mv[1] + v[2] * Mv[2])
         kin += 0.5 * (self.m_o * (x[15] ** 2 + x[16] ** 2) + self.I_o * x[17] ** 2)
-        grip = f_d * math.hypot(fk2[0] - fk1[0], fk2[1] - fk1[1])
-        phi = (x[3] + x[4] + x[5]) - (x[0] + x[1] + x[2]) - gamma_s
-        orient = f_d * self.r * (1.0 - math.cos(phi))
-        tips = 0.0
         resid = 0.0
-        for c in ev["contacts"]:
+        dxd = [0.0, 0.0]
+        for i, c in enumerate(ev.contacts):
             if c is not None:
-                tips += self.k * c[4] ** 3 / 3.0
-                resid = max(resid, abs(c[7]))
-        V = kin + grip + orient + tips
-        Wi = x[18]
-        return np.array([V, self._W(x, ev), Wi, resid, V + Wi, kin, grip, orient, tips])
+                dxd[i] = c.dxd
+                resid = max(resid, abs(c.av))
+        return np.array([kin, dxd[0], dxd[1], resid])
 
-    def _calc_energy(self, context, output: BasicVector):
-        x = self._state(context)
-        output.SetFromVector(self.energy(x, self.gamma_s(context), self.f_d_of(context)))
+    def _calc_energy_terms(self, context, output: BasicVector):
+        x, ev = self._geometry.Eval(context)
+        output.SetFromVector(self.energy_terms(x, ev))
 
     # ------------------------------------------------------------------------------------------
     # Helpers for the backend contract.
     def deformations(self, q6, xo3) -> tuple[float, float]:
         """Δx_1, Δx_2 (m, 0 where a tip does not touch) in a pose."""
-        x = list(np.concatenate([q6, xo3, np.zeros(10)]).astype(float))
-        ev = self._evaluate(x, [0.0] * 6, want_accel=False)
-        return tuple(0.0 if c is None else c[4] for c in ev["contacts"])
+        x = list(np.concatenate([q6, xo3, np.zeros(9)]).astype(float))
+        return tuple(0.0 if c is None else c.dx for c in self._evaluate(x).contacts)
 
     def static_normal_forces(self, q6, xo3) -> tuple[float, float]:
         """k Δx_i² per tip at rest in a pose (0 for a tip that does not touch). (The
@@ -524,28 +386,28 @@ class RollingPinchPlant(LeafSystem):
 
     def constraint_rows(self, x) -> np.ndarray:
         """Aᵀ (2×9) at state x (zero row for a tip not in contact); for tests and projection."""
-        x = list(x) + [0.0] * (19 - len(x))
-        ev = self._evaluate(x, [0.0] * 6, want_accel=False)
+        x = list(x) + [0.0] * (18 - len(x))
         G = np.zeros((2, 9))
-        for i, c in enumerate(ev["contacts"]):
+        for i, c in enumerate(self._evaluate(x).contacts):
             if c is not None:
-                G[i, 3 * i:3 * i + 3] = c[0]
-                G[i, 6:9] = c[1]
+                G[i, 3 * i:3 * i + 3] = c.af
+                G[i, 6:9] = c.ao
         return G
 
     def mass_matrix(self, x) -> np.ndarray:
         """M_s (9×9) at state x."""
         Ms = np.zeros((9, 9))
         for i in range(2):
-            fk = _finger(list(x[3 * i:3 * i + 3]), [0.0] * 3, self.bases[i], self.L, self.mu)
-            Ms[3 * i:3 * i + 3, 3 * i:3 * i + 3] = np.array(fk[10])
+            fk = finger_dynamics(list(x[3 * i:3 * i + 3]), [0.0] * 3, self.bases[i], self.L,
+                                 self.mu)
+            Ms[3 * i:3 * i + 3, 3 * i:3 * i + 3] = np.array(fk.m)
         Ms[6:9, 6:9] = np.diag([self.m_o, self.m_o, self.I_o])
         return Ms
 
     def set_state(self, root_context, q6, v6, xo3, vo3, project: bool = True) -> None:
-        """Sets [q, x_o, q̇, ẋ_o] and zeroes ∫W dt. With `project` the velocities are projected
-        M_s-orthogonally onto the rolling constraint Aᵀẋ = 0 (what an impulsive constraint
-        would do); zero velocities are left unchanged."""
+        """Sets [q, x_o, q̇, ẋ_o]. With `project` the velocities are projected M_s-orthogonally
+        onto the rolling constraint Aᵀẋ = 0 (what an impulsive constraint would do); zero
+        velocities are left unchanged."""
         x = np.concatenate([q6, xo3]).astype(float)
         v = np.concatenate([v6, vo3]).astype(float)
         if project and np.any(v):
@@ -555,11 +417,12 @@ class RollingPinchPlant(LeafSystem):
                 Minv_GT = np.linalg.solve(self.mass_matrix(x), G.T)
                 v = v - Minv_GT @ np.linalg.solve(G @ Minv_GT, G @ v)
         context = self.GetMyMutableContextFromRoot(root_context)
-        context.SetContinuousState(np.concatenate([x, v, [0.0]]))
+        context.SetContinuousState(np.concatenate([x, v]))
 
 
 class RollingBackend(Backend):
-    """The paper's model, eq. (1)-(10), as one continuous LeafSystem (module docstring)."""
+    """The paper's model, eq. (1)-(10), as one continuous LeafSystem (module docstring), with
+    a LyapunovMonitor as its observer."""
 
     name = "rolling"
     implicit_damping = False  # continuous: the controller's full eq. (11) is applied
@@ -580,9 +443,18 @@ class RollingBackend(Backend):
         return self.ports
 
     def add_observers(self, builder, sources: Sources) -> dict:
-        builder.Connect(sources.gamma_s, self.system.GetInputPort("gamma_s"))
-        builder.Connect(sources.f_d, self.system.GetInputPort("f_d"))
-        return {"energy": self.system.GetOutputPort("energy")}
+        """Adds the LyapunovMonitor (V, W, ∫W dt of eq. 32-33) fed by the plant and the
+        controller's sources; returns {"energy": its output}."""
+        monitor = builder.AddSystem(LyapunovMonitor(self.scenario))
+        monitor.set_name("lyapunov_monitor")
+        plant = self.system
+        for name in ("finger_state", "contacts"):
+            builder.Connect(plant.GetOutputPort(name), monitor.GetInputPort(name))
+        builder.Connect(plant.GetOutputPort("energy_terms"), monitor.GetInputPort("plant_terms"))
+        builder.Connect(sources.gamma_s, monitor.GetInputPort("gamma_s"))
+        builder.Connect(sources.f_d, monitor.GetInputPort("f_d"))
+        self.monitor = monitor
+        return {"energy": monitor.GetOutputPort("energy")}
 
     def configure_simulator(self, simulator) -> None:
         configure_simulator(simulator, self.scenario)
@@ -595,6 +467,8 @@ class RollingBackend(Backend):
 
     def set_state(self, root_context, q, v, xo, vo) -> None:
         self.system.set_state(root_context, q, v, xo, vo)
+        if getattr(self, "monitor", None) is not None:
+            self.monitor.reset_integral(root_context)
 
 
 def configure_simulator(simulator, scenario: Scenario):

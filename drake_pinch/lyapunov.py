@@ -1,0 +1,114 @@
+"""The Lyapunov function of the paper's stability proof, eq. (32)-(33), as a Drake system.
+
+V = K + f_d |p_t1 - p_t2| + f_d r (1 - cos φ) + Σ_i k Δx_i³ / 3,   φ = φ2 - φ1 - γ_s,
+W = -dV/dt = k_v |q̇|² + ξ Σ_i Δẋ_i²   (constant γ_s and f_d),
+
+so V(t) + ∫₀ᵗ W dt = V(0) holds exactly along the rolling model (eq. 1-10). `LyapunovMonitor`
+watches a plant and integrates W; it needs the controller's parameters (k_v, f_d, γ_s) and the
+tips' (r, k, ξ), which is why it is its own system: the plant reads no controller parameters.
+
+Ports:
+    Input  "finger_state" (12): the plant's [q1, q2, q̇1, q̇2].
+    Input  "contacts" (14): the plant's contacts (backends.CONTACT_FIELDS per tip): Δx_i.
+    Input  "plant_terms" (PLANT_TERMS): what only the plant knows, [K, Δẋ_1, Δẋ_2, residual]:
+        the kinetic energy K (J, fingers and object), Δẋ_i (m/s, 0 for a tip that does not
+        touch) and the rolling-constraint residual max_i |A_iᵀẋ| (m/s).
+    Input  "gamma_s" (1), "f_d" (1): the controller's set-points (optional: the scenario's
+        controller.gamma and f_d when unconnected). Connect the controller's sources.
+    Output "energy" (ENERGY_SIZE), ENERGY_FIELDS:
+        [V, W, ∫W dt, residual, V + ∫W dt, kinetic, f_d |p_t1 - p_t2|, f_d r z, b_1 + b_2]
+        V of eq. (32) (J), W of eq. (33) (W), ∫₀ᵗ W dt (J, this system's state), the residual,
+        then V's four terms.
+
+State: continuous, [∫W dt]; zero in a new context (reset_integral zeroes it).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from .backends import CONTACT_FIELDS, CONTACT_SIZE
+from .initial import finger_models
+from .scenario import Scenario, gamma_at
+
+ENERGY_FIELDS = ("V", "W", "W_integral", "residual", "V_plus_W_integral", "kinetic", "grip",
+                 "orientation", "tips")
+ENERGY_SIZE = len(ENERGY_FIELDS)
+PLANT_TERMS = ("kinetic", "dxd_1", "dxd_2", "residual")
+
+_DX = (CONTACT_FIELDS.index("dx"), CONTACT_SIZE + CONTACT_FIELDS.index("dx"))
+
+
+class LyapunovMonitor(LeafSystem):
+    """V, W and ∫W dt of eq. (32)-(33) for a two-finger plant (module docstring).
+
+    Args:
+        scenario: k_v and f_d (controller), r, k and ξ (tips) and the fingers' kinematics are
+            read from it; γ_s and f_d come from the input ports when connected.
+    """
+
+    def __init__(self, scenario: Scenario):
+        super().__init__()
+        s = scenario
+        self.scenario = s
+        self.r = float(s.tips.radius)
+        self.k = float(s.tips.stiffness)
+        self.xi = float(s.tips.damping)
+        self.k_v = float(s.controller.k_v)
+        self.f_d = float(s.controller.f_d)
+        self.fingers = finger_models(s)
+        self.DeclareContinuousState(1)
+        self._finger = self.DeclareVectorInputPort("finger_state", 12)
+        self._contacts = self.DeclareVectorInputPort("contacts", 2 * CONTACT_SIZE)
+        self._terms = self.DeclareVectorInputPort("plant_terms", len(PLANT_TERMS))
+        self._gamma = self.DeclareVectorInputPort("gamma_s", 1)
+        self._fd = self.DeclareVectorInputPort("f_d", 1)
+        self.DeclareVectorOutputPort("energy", ENERGY_SIZE, self._calc_energy)
+
+    def _W(self, v, dxd1: float, dxd2: float) -> float:
+        W = self.k_v * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2] + v[3] * v[3]
+                        + v[4] * v[4] + v[5] * v[5])
+        return W + self.xi * dxd1 * dxd1 + self.xi * dxd2 * dxd2
+
+    def DoCalcTimeDerivatives(self, context, derivatives):
+        v = self._finger.Eval(context)[6:12].tolist()
+        terms = self._terms.Eval(context)
+        derivatives.get_mutable_vector().SetAtIndex(0, self._W(v, terms[1], terms[2]))
+
+    def gamma_s(self, context) -> float:
+        if self._gamma.HasValue(context):
+            return float(self._gamma.Eval(context)[0])
+        return gamma_at(self.scenario.controller.gamma, context.get_time())
+
+    def f_d_of(self, context) -> float:
+        return float(self._fd.Eval(context)[0]) if self._fd.HasValue(context) else self.f_d
+
+    def energy(self, finger_state, contacts, terms, W_integral: float, gamma_s: float,
+               f_d: float) -> np.ndarray:
+        """The "energy" output for given inputs and state (see ENERGY_FIELDS)."""
+        x = np.asarray(finger_state, dtype=float)
+        kin, dxd1, dxd2, resid = (float(t) for t in terms)
+        (p1, phi1), (p2, phi2) = (f.tip(x[3 * i:3 * i + 3]) for i, f in enumerate(self.fingers))
+        grip = f_d * math.hypot(p2[0] - p1[0], p2[1] - p1[1])
+        orient = f_d * self.r * (1.0 - math.cos(phi2 - phi1 - gamma_s))
+        tips = 0.0
+        for j in _DX:
+            dx = float(contacts[j])
+            if dx > 0.0:  # Δx_i ≤ 0: the tip does not touch
+                tips += self.k * dx**3 / 3.0
+        V = kin + grip + orient + tips
+        W = self._W(x[6:12].tolist(), dxd1, dxd2)
+        return np.array([V, W, W_integral, resid, V + W_integral, kin, grip, orient, tips])
+
+    def _calc_energy(self, context, output: BasicVector):
+        output.SetFromVector(self.energy(
+            self._finger.Eval(context), self._contacts.Eval(context), self._terms.Eval(context),
+            context.get_continuous_state_vector()[0], self.gamma_s(context),
+            self.f_d_of(context)))
+
+    def reset_integral(self, root_context) -> None:
+        """Zeroes ∫W dt (the monitor's state) in a root context."""
+        self.GetMyMutableContextFromRoot(root_context).SetContinuousState([0.0])
