@@ -6,12 +6,31 @@ mass is at its middle, with the scenario's central inertia. In absolute angles t
 L = ½ Σ_ab μ_ab cos(θ_a - θ_b) θ̇_a θ̇_b (:func:`chain_coefficients`), so M_q = Tᵀ M_θ T with T the
 lower-triangular matrix of ones, and C(q, q̇)q̇ follows from the sin(θ_a - θ_b) terms. A test checks
 M and C against MultibodyPlant.CalcMassMatrix / CalcBiasTerm on models/fingers/finger.sdf.
+
+The functions here are compiled with numba (`njit`, cached on disk, `JIT` says whether it is in
+use): the rolling plant's derivative kernel and the controller's torque kernel call them, so the
+plant and the controller share one compiled forward kinematics (`tip_kinematics`; the controller
+calls it with its own finger model's constants). Without numba the same code runs as Python.
 """
 
 from __future__ import annotations
 
 import math
 from typing import NamedTuple
+
+try:  # numba compiles the hot paths; without it the same functions run as plain Python.
+    import numba
+
+    JIT = True
+
+    def njit(fn):
+        """numba.njit with an on-disk cache (the first import compiles, later ones load)."""
+        return numba.njit(cache=True, nogil=True)(fn)
+except ImportError:  # pragma: no cover - numba is a dependency; this keeps a broken install usable
+    JIT = False
+
+    def njit(fn):
+        return fn
 
 Vec3 = tuple[float, float, float]
 Mat3 = tuple[Vec3, Vec3, Vec3]
@@ -45,8 +64,6 @@ class FingerDynamics(NamedTuple):
     phid: float
 
 
-_new_dynamics = tuple.__new__  # builds a FingerDynamics without NamedTuple.__new__'s call
-
 
 def chain_coefficients(masses, lengths, inertias) -> Mat3:
     """μ_ab of the planar chain in absolute link angles: M_θ[a][b] = μ_ab cos(θ_a - θ_b)."""
@@ -60,20 +77,31 @@ def chain_coefficients(masses, lengths, inertias) -> Mat3:
     return tuple(tuple(float(v) for v in row) for row in mu)
 
 
-def finger_dynamics(q, v, bx: float, L, mu) -> FingerDynamics:
-    """FingerDynamics of the finger with base (bx, 0), link lengths L and chain coefficients μ
-    at joint angles q (3) and rates v (3)."""
-    L1, L2, L3 = L
-    t1 = 0.5 * math.pi + q[0]
-    t2 = t1 + q[1]
-    t3 = t2 + q[2]
+@njit
+def tip_kinematics(q0: float, q1: float, q2: float, bx: float, by: float, L1: float, L2: float,
+                   L3: float):
+    """Forward kinematics of one finger with base (bx, by): the tip centre and the links'
+    absolute directions, (px, py, cos θ1, sin θ1, cos θ2, sin θ2, cos θ3, sin θ3). The distal
+    link's angle is φ = q0 + q1 + q2 (θ3 = π/2 + φ). Checked against FingerKinematics."""
+    t1 = 0.5 * math.pi + q0
+    t2 = t1 + q1
+    t3 = t2 + q2
     c1, s1, c2, s2, c3, s3 = (math.cos(t1), math.sin(t1), math.cos(t2), math.sin(t2),
                               math.cos(t3), math.sin(t3))
+    px = bx + L1 * c1 + L2 * c2 + L3 * c3
+    py = by + L1 * s1 + L2 * s2 + L3 * s3
+    return px, py, c1, s1, c2, s2, c3, s3
+
+
+@njit
+def finger_dynamics(q, v, bx: float, L, mu) -> FingerDynamics:
+    """FingerDynamics of the finger with base (bx, 0), link lengths L (3-tuple) and chain
+    coefficients μ (3×3 tuple) at joint angles q (3) and rates v (3) (arrays)."""
+    L1, L2, L3 = L
+    px, py, c1, s1, c2, s2, c3, s3 = tip_kinematics(q[0], q[1], q[2], bx, 0.0, L1, L2, L3)
     w1 = v[0]
     w2 = w1 + v[1]
     w3 = w2 + v[2]
-    px = bx + L1 * c1 + L2 * c2 + L3 * c3
-    py = L1 * s1 + L2 * s2 + L3 * s3
     # J_v columns: column k sums links k..3 of L_j e⊥(θ_j), e⊥ = (-sin, cos).
     j3x, j3y = -L3 * s3, L3 * c3
     j2x, j2y = j3x - L2 * s2, j3y + L2 * c2
@@ -117,10 +145,11 @@ def finger_dynamics(q, v, bx: float, L, mu) -> FingerDynamics:
             (k13 * inv_det, k23 * inv_det, k33 * inv_det))
     cqd = (h1 + h2 + h3, h2 + h3, h3)
     M = ((a11, a12, a13), (a12, a22, a23), (a13, a23, a33))
-    return _new_dynamics(FingerDynamics, (px, py, (j1x, j2x, j3x), (j1y, j2y, j3y), vx, vy,
-                                          bias_x, bias_y, minv, cqd, M, w3))
+    return FingerDynamics(px, py, (j1x, j2x, j3x), (j1y, j2y, j3y), vx, vy, bias_x, bias_y,
+                          minv, cqd, M, w3)
 
 
+@njit
 def mat_vec(A: Mat3, x) -> Vec3:
     """A x for a 3×3 A given by rows."""
     return (A[0][0] * x[0] + A[0][1] * x[1] + A[0][2] * x[2],

@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-from math import cos, sin, sqrt
+import math
 
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from .chain import njit, tip_kinematics
 from .kinematics import FingerKinematics
 
 
@@ -39,7 +40,8 @@ class PinchController(LeafSystem):
         self._lengths = tuple(float(v) for v in fingers[0].lengths)
         if tuple(fingers[1].lengths) != tuple(fingers[0].lengths):
             raise ValueError("the two fingers must have the same link lengths")
-        self._memo = None
+        # The controller's own finger model, for the compiled kernel.
+        self._params = np.array([*self._bases[0], *self._bases[1], *self._lengths, self.r])
         self._state = self.DeclareVectorInputPort("finger_state", 12)
         self._gamma = self.DeclareVectorInputPort("gamma_s", 1)
         self._fd = self.DeclareVectorInputPort("f_d", 1)
@@ -47,57 +49,51 @@ class PinchController(LeafSystem):
         self.DeclareVectorOutputPort("torque_without_damping", 6, self._calc_spring)
 
     def torques(self, x, gamma_s: float, f_d: float | None = None) -> np.ndarray:
-        """Eq. (11) without the damping term, for the state x = [q1, q2, q̇1, q̇2].
+        """Eq. (11) without the damping term, for the state x = [q1, q2, q̇1, q̇2]."""
+        out = np.zeros(6)
+        controller_torques(np.asarray(x, dtype=float), float(gamma_s),
+                           self.f_d if f_d is None else float(f_d), self._params, 0.0, out)
+        return out
 
-        Written in plain floats: this runs at every derivative evaluation of the continuous
-        rolling backend, where numpy's per-call overhead on 3-vectors dominated (FingerKinematics
-        holds the same kinematics in numpy, for everything else).
-        """
-        f_d = self.f_d if f_d is None else f_d
-        (b1x, b1y), (b2x, b2y) = self._bases
-        L1, L2, L3 = self._lengths
-        q = [float(v) for v in x[:6]]
-        # Link angles from +x: θ_j = π/2 + Σ_{k≤j} q_k; dx_j = L_j cos θ_j = -L_j sin(Σq), etc.
-        a1 = q[0]
-        a2 = a1 + q[1]
-        a3 = a2 + q[2]
-        c1, s1, c2, s2, c3, s3 = cos(a1), sin(a1), cos(a2), sin(a2), cos(a3), sin(a3)
-        e1 = q[3]
-        e2 = e1 + q[4]
-        e3 = e2 + q[5]
-        d1, t1, d2, t2, d3, t3 = cos(e1), sin(e1), cos(e2), sin(e2), cos(e3), sin(e3)
-        p1x = b1x - L1 * s1 - L2 * s2 - L3 * s3
-        p1y = b1y + L1 * c1 + L2 * c2 + L3 * c3
-        p2x = b2x - L1 * t1 - L2 * t2 - L3 * t3
-        p2y = b2y + L1 * d1 + L2 * d2 + L3 * d3
-        ux, uy = p2x - p1x, p2y - p1y
-        norm = sqrt(ux * ux + uy * uy)
-        ux, uy = ux / norm, uy / norm
-        m = self.r * f_d * sin(e3 - a3 - gamma_s)  # r f_d sin φ, φ = φ2 - φ1 - γ_s (12)
-        # J_vᵀ u: column k of J_v is Σ_{j≥k} L_j (-cos(Σq), -sin(Σq)) for this convention.
-        g13 = L3 * (-c3 * ux - s3 * uy)
-        g12 = g13 + L2 * (-c2 * ux - s2 * uy)
-        g11 = g12 + L1 * (-c1 * ux - s1 * uy)
-        g23 = L3 * (-d3 * ux - t3 * uy)
-        g22 = g23 + L2 * (-d2 * ux - t2 * uy)
-        g21 = g22 + L1 * (-d1 * ux - t1 * uy)
-        # i = 1: -(-1)^1 = +1; i = 2: -(-1)^2 = -1.
-        return np.array([f_d * g11 + m, f_d * g12 + m, f_d * g13 + m,
-                         -f_d * g21 - m, -f_d * g22 - m, -f_d * g23 - m])
-
-    def _spring(self, context) -> tuple[np.ndarray, np.ndarray]:
-        x = self._state.Eval(context)
-        g = self._gamma.Eval(context)[0]
+    def _calc(self, context, output: BasicVector, k_v: float):
         fd = self._fd.Eval(context)[0] if self._fd.HasValue(context) else self.f_d
-        # Both outputs are read every step: compute the kinematics once per distinct input.
-        key = (x.tobytes(), g, fd)
-        if self._memo is None or self._memo[0] != key:
-            self._memo = (key, self.torques(x, g, fd))
-        return x, self._memo[1]
+        controller_torques(self._state.Eval(context), self._gamma.Eval(context)[0], fd,
+                           self._params, k_v, output.get_mutable_value())
 
     def _calc_spring(self, context, output: BasicVector):
-        output.SetFromVector(self._spring(context)[1])
+        self._calc(context, output, 0.0)
 
     def _calc_torque(self, context, output: BasicVector):
-        x, u = self._spring(context)
-        output.SetFromVector(u - self.k_v * x[6:12])
+        self._calc(context, output, self.k_v)
+
+
+@njit
+def controller_torques(x, gamma_s, f_d, P, k_v, out):
+    """Writes eq. (11) into out (6) for the state x = [q1, q2, q̇1, q̇2], γ_s and f_d, with the
+    controller's finger model P = [base 1 (2), base 2 (2), L (3), r] and damping gain k_v (0:
+    without the damping term). Compiled; the forward kinematics is chain.tip_kinematics, the
+    plant kernel's own."""
+    L1, L2, L3 = P[4], P[5], P[6]
+    p1x, p1y, c11, s11, c12, s12, c13, s13 = tip_kinematics(x[0], x[1], x[2], P[0], P[1],
+                                                            L1, L2, L3)
+    p2x, p2y, c21, s21, c22, s22, c23, s23 = tip_kinematics(x[3], x[4], x[5], P[2], P[3],
+                                                            L1, L2, L3)
+    ux, uy = p2x - p1x, p2y - p1y
+    norm = math.sqrt(ux * ux + uy * uy)
+    ux, uy = ux / norm, uy / norm
+    phi = (x[3] + x[4] + x[5]) - (x[0] + x[1] + x[2])  # φ2 - φ1
+    m = P[7] * f_d * math.sin(phi - gamma_s)  # r f_d sin φ, φ = φ2 - φ1 - γ_s (12)
+    # J_vᵀ u: column k of J_v is Σ_{j≥k} L_j (-sin θ_j, cos θ_j).
+    g13 = L3 * (-s13 * ux + c13 * uy)
+    g12 = g13 + L2 * (-s12 * ux + c12 * uy)
+    g11 = g12 + L1 * (-s11 * ux + c11 * uy)
+    g23 = L3 * (-s23 * ux + c23 * uy)
+    g22 = g23 + L2 * (-s22 * ux + c22 * uy)
+    g21 = g22 + L1 * (-s21 * ux + c21 * uy)
+    # i = 1: -(-1)^1 = +1; i = 2: -(-1)^2 = -1.
+    out[0] = f_d * g11 + m - k_v * x[6]
+    out[1] = f_d * g12 + m - k_v * x[7]
+    out[2] = f_d * g13 + m - k_v * x[8]
+    out[3] = -f_d * g21 - m - k_v * x[9]
+    out[4] = -f_d * g22 - m - k_v * x[10]
+    out[5] = -f_d * g23 - m - k_v * x[11]

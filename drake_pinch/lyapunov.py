@@ -10,17 +10,20 @@ tips' (r, k, ξ), which is why it is its own system: the plant reads no controll
 Ports:
     Input  "finger_state" (12): the plant's [q1, q2, q̇1, q̇2].
     Input  "contacts" (14): the plant's contacts (backends.CONTACT_FIELDS per tip): Δx_i.
-    Input  "plant_terms" (PLANT_TERMS): what only the plant knows, [K, Δẋ_1, Δẋ_2, residual]:
-        the kinetic energy K (J, fingers and object), Δẋ_i (m/s, 0 for a tip that does not
-        touch) and the rolling-constraint residual max_i |A_iᵀẋ| (m/s).
+    Input  "plant_terms" (PLANT_TERMS): what only the plant knows, [K, Δẋ_1, Δẋ_2, residual,
+        E_tips]: the kinetic energy K (J, fingers and object), Δẋ_i (m/s, 0 for a tip that does
+        not touch), the rolling-constraint residual max_i |A_iᵀẋ| (m/s) and the energy the
+        tips' damping has dissipated, E_tips = ∫ ξ Σ Δẋ_i² dt (J, a state of the plant).
     Input  "gamma_s" (1), "f_d" (1): the controller's set-points (optional: the scenario's
         controller.gamma and f_d when unconnected). Connect the controller's sources.
     Output "energy" (ENERGY_SIZE), ENERGY_FIELDS:
         [V, W, ∫W dt, residual, V + ∫W dt, kinetic, f_d |p_t1 - p_t2|, f_d r z, b_1 + b_2]
-        V of eq. (32) (J), W of eq. (33) (W), ∫₀ᵗ W dt (J, this system's state), the residual,
-        then V's four terms.
+        V of eq. (32) (J), W of eq. (33) (W), ∫₀ᵗ W dt = ∫ k_v |q̇|² dt + E_tips (J), the
+        residual, then V's four terms.
 
-State: continuous, [∫W dt]; zero in a new context (reset_integral zeroes it).
+State: continuous, [∫ k_v |q̇|² dt] (the controller damping's share of ∫W, which needs k_v);
+zero in a new context (reset_integral zeroes it). Its derivative reads only finger_state, so
+the monitor costs the plant no extra evaluation per derivative.
 """
 
 from __future__ import annotations
@@ -31,13 +34,14 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from .backends import CONTACT_FIELDS, CONTACT_SIZE
+from .chain import tip_kinematics
 from .initial import finger_models
 from .scenario import Scenario, gamma_at
 
 ENERGY_FIELDS = ("V", "W", "W_integral", "residual", "V_plus_W_integral", "kinetic", "grip",
                  "orientation", "tips")
 ENERGY_SIZE = len(ENERGY_FIELDS)
-PLANT_TERMS = ("kinetic", "dxd_1", "dxd_2", "residual")
+PLANT_TERMS = ("kinetic", "dxd_1", "dxd_2", "residual", "tips_dissipated")
 
 _DX = (CONTACT_FIELDS.index("dx"), CONTACT_SIZE + CONTACT_FIELDS.index("dx"))
 
@@ -60,6 +64,8 @@ class LyapunovMonitor(LeafSystem):
         self.k_v = float(s.controller.k_v)
         self.f_d = float(s.controller.f_d)
         self.fingers = finger_models(s)
+        self._bases = tuple(tuple(float(v) for v in f.base) for f in self.fingers)
+        self._lengths = tuple(float(v) for v in self.fingers[0].lengths)
         self.DeclareContinuousState(1)
         self._finger = self.DeclareVectorInputPort("finger_state", 12)
         self._contacts = self.DeclareVectorInputPort("contacts", 2 * CONTACT_SIZE)
@@ -74,9 +80,9 @@ class LyapunovMonitor(LeafSystem):
         return W + self.xi * dxd1 * dxd1 + self.xi * dxd2 * dxd2
 
     def DoCalcTimeDerivatives(self, context, derivatives):
-        v = self._finger.Eval(context)[6:12].tolist()
-        terms = self._terms.Eval(context)
-        derivatives.get_mutable_vector().SetAtIndex(0, self._W(v, terms[1], terms[2]))
+        v = self._finger.Eval(context)
+        derivatives.get_mutable_vector().SetAtIndex(0, self.k_v * (
+            v[6] * v[6] + v[7] * v[7] + v[8] * v[8] + v[9] * v[9] + v[10] * v[10] + v[11] * v[11]))
 
     def gamma_s(self, context) -> float:
         if self._gamma.HasValue(context):
@@ -86,14 +92,17 @@ class LyapunovMonitor(LeafSystem):
     def f_d_of(self, context) -> float:
         return float(self._fd.Eval(context)[0]) if self._fd.HasValue(context) else self.f_d
 
-    def energy(self, finger_state, contacts, terms, W_integral: float, gamma_s: float,
+    def energy(self, finger_state, contacts, terms, damping_integral: float, gamma_s: float,
                f_d: float) -> np.ndarray:
-        """The "energy" output for given inputs and state (see ENERGY_FIELDS)."""
+        """The "energy" output for given inputs and state ∫ k_v |q̇|² dt (see ENERGY_FIELDS)."""
         x = np.asarray(finger_state, dtype=float)
-        kin, dxd1, dxd2, resid = (float(t) for t in terms)
-        (p1, phi1), (p2, phi2) = (f.tip(x[3 * i:3 * i + 3]) for i, f in enumerate(self.fingers))
-        grip = f_d * math.hypot(p2[0] - p1[0], p2[1] - p1[1])
-        orient = f_d * self.r * (1.0 - math.cos(phi2 - phi1 - gamma_s))
+        kin, dxd1, dxd2, resid, tips_dissipated = (float(t) for t in terms)
+        W_integral = damping_integral + tips_dissipated
+        p1x, p1y = tip_kinematics(x[0], x[1], x[2], *self._bases[0], *self._lengths)[:2]
+        p2x, p2y = tip_kinematics(x[3], x[4], x[5], *self._bases[1], *self._lengths)[:2]
+        grip = f_d * math.hypot(p2x - p1x, p2y - p1y)
+        phi = (x[3] + x[4] + x[5]) - (x[0] + x[1] + x[2])  # φ2 - φ1
+        orient = f_d * self.r * (1.0 - math.cos(phi - gamma_s))
         tips = 0.0
         for j in _DX:
             dx = float(contacts[j])
@@ -110,5 +119,6 @@ class LyapunovMonitor(LeafSystem):
             self.f_d_of(context)))
 
     def reset_integral(self, root_context) -> None:
-        """Zeroes ∫W dt (the monitor's state) in a root context."""
+        """Zeroes ∫ k_v |q̇|² dt (the monitor's state) in a root context (the plant's set_state
+        zeroes its E_tips)."""
         self.GetMyMutableContextFromRoot(root_context).SetContinuousState([0.0])

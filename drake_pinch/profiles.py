@@ -14,6 +14,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .chain import njit
+
 
 @dataclass(frozen=True)
 class Line:
@@ -221,74 +223,91 @@ class NearestPoint(NamedTuple):
 
 
 _INF = math.inf
-_NAN_QUERY = NearestPoint(math.nan, math.nan, math.nan, math.nan, math.nan, _INF)
-_new_point = tuple.__new__
 
 
 class FastProfile:
-    """Profile.query with plain floats: the same nearest-point query as Profile.query, for the
-    rolling plant's derivative (Profile.query works on numpy arrays and takes ~50 µs; this
-    takes a few). A test checks that the two agree. Build it with Profile.fast()."""
+    """Profile.query with plain floats: the same nearest-point query as Profile.query, compiled
+    (`nearest_point`, numba) for the rolling plant's derivative kernel. Profile.query works on
+    numpy arrays and takes ~50 µs; this takes well under 1 µs inside the kernel. A test checks
+    that the two agree. Build it with Profile.fast().
+
+    Attributes:
+        lines: (n, 7) array, per straight edge from a to a + e: ax, ay, ex, ey, 1/|e|², and the
+            outward normal nx, ny.
+        arcs: (m, 5) array, per arc: centre cx, cy, radius R, angles a0 < a1 (counter-clockwise).
+    """
 
     def __init__(self, profile: Profile):
-        self.lines = []  # (ax, ay, ex, ey, 1/|e|², outward nx, ny): from a to a + e
-        self.arcs = []  # (cx, cy, R, a0, a1), counter-clockwise from a0 to a1
+        lines, arcs = [], []
         for e in profile.edges:
             if isinstance(e, Line):
                 ax, ay = float(e.p0[0]), float(e.p0[1])
                 ex, ey = float(e.p1[0]) - ax, float(e.p1[1]) - ay
                 le = math.hypot(ex, ey)
                 # Outward normal: to the right of the direction (the interior lies left).
-                self.lines.append((ax, ay, ex, ey, 1.0 / (le * le), ey / le, -ex / le))
+                lines.append((ax, ay, ex, ey, 1.0 / (le * le), ey / le, -ex / le))
             elif isinstance(e, Arc):
-                self.arcs.append((float(e.center[0]), float(e.center[1]), float(e.radius),
-                                  float(e.a0), float(e.a1)))
+                arcs.append((float(e.center[0]), float(e.center[1]), float(e.radius),
+                             float(e.a0), float(e.a1)))
             else:  # pragma: no cover
                 raise TypeError(f"unknown edge type {type(e).__name__}")
+        self.lines = np.array(lines, dtype=float).reshape(-1, 7)
+        self.arcs = np.array(arcs, dtype=float).reshape(-1, 5)
 
     def query(self, px: float, py: float) -> NearestPoint:
-        """The boundary point nearest to (px, py). The nearest point of an inside point of a
-        convex profile is never a vertex; a point that is not finite (an integrator's diverging
-        trial step) gives NaNs."""
-        best = _INF
-        out = _NAN_QUERY
-        for ax, ay, ex, ey, inv, nx, ny in self.lines:
-            s = ((px - ax) * ex + (py - ay) * ey) * inv
-            if s <= 0.0 or s >= 1.0:
-                cx, cy = (ax, ay) if s <= 0.0 else (ax + ex, ay + ey)
+        """The boundary point nearest to (px, py) (see nearest_point)."""
+        return NearestPoint(*nearest_point(self.lines, self.arcs, float(px), float(py)))
+
+
+@njit
+def nearest_point(lines, arcs, px: float, py: float):
+    """FastProfile's query: (d, cx, cy, nx, ny, rho) of NearestPoint for the point (px, py).
+    The nearest point of an inside point of a convex profile is never a vertex; a point that is
+    not finite (an integrator's diverging trial step) gives NaNs and rho = inf."""
+    best = _INF
+    out = (math.nan, math.nan, math.nan, math.nan, math.nan, _INF)
+    for i in range(lines.shape[0]):
+        ax, ay, ex, ey, inv, nx, ny = (lines[i, 0], lines[i, 1], lines[i, 2], lines[i, 3],
+                                       lines[i, 4], lines[i, 5], lines[i, 6])
+        s = ((px - ax) * ex + (py - ay) * ey) * inv
+        if s <= 0.0 or s >= 1.0:
+            if s <= 0.0:
+                cx, cy = ax, ay
+            else:
+                cx, cy = ax + ex, ay + ey
+            d2 = (px - cx) ** 2 + (py - cy) ** 2
+            if d2 < best:
+                d = math.sqrt(d2)
+                if d > 0.0:
+                    best, out = d2, (d, cx, cy, (px - cx) / d, (py - cy) / d, 0.0)
+                else:
+                    best, out = d2, (0.0, cx, cy, nx, ny, 0.0)
+        else:
+            cx, cy = ax + s * ex, ay + s * ey
+            d = (px - cx) * nx + (py - cy) * ny
+            if d * d < best:
+                best, out = d * d, (d, cx, cy, nx, ny, _INF)
+    for i in range(arcs.shape[0]):
+        ccx, ccy, R, a0, a1 = arcs[i, 0], arcs[i, 1], arcs[i, 2], arcs[i, 3], arcs[i, 4]
+        a = math.atan2(py - ccy, px - ccx)
+        a = a0 + (a - a0) % (2.0 * math.pi)
+        if a <= a1:
+            ux, uy = math.cos(a), math.sin(a)
+            cx, cy = ccx + R * ux, ccy + R * uy
+            d = math.hypot(px - ccx, py - ccy) - R
+            if d * d < best:
+                best, out = d * d, (d, cx, cy, ux, uy, R)
+        else:
+            for aa in (a0, a1):
+                cx, cy = ccx + R * math.cos(aa), ccy + R * math.sin(aa)
                 d2 = (px - cx) ** 2 + (py - cy) ** 2
                 if d2 < best:
                     d = math.sqrt(d2)
                     if d > 0.0:
                         best, out = d2, (d, cx, cy, (px - cx) / d, (py - cy) / d, 0.0)
                     else:
-                        best, out = d2, (0.0, cx, cy, nx, ny, 0.0)
-            else:
-                cx, cy = ax + s * ex, ay + s * ey
-                d = (px - cx) * nx + (py - cy) * ny
-                if d * d < best:
-                    best, out = d * d, (d, cx, cy, nx, ny, _INF)
-        for ccx, ccy, R, a0, a1 in self.arcs:
-            a = math.atan2(py - ccy, px - ccx)
-            a = a0 + (a - a0) % (2.0 * math.pi)
-            if a <= a1:
-                ux, uy = math.cos(a), math.sin(a)
-                cx, cy = ccx + R * ux, ccy + R * uy
-                d = math.hypot(px - ccx, py - ccy) - R
-                if d * d < best:
-                    best, out = d * d, (d, cx, cy, ux, uy, R)
-            else:
-                for aa in (a0, a1):
-                    cx, cy = ccx + R * math.cos(aa), ccy + R * math.sin(aa)
-                    d2 = (px - cx) ** 2 + (py - cy) ** 2
-                    if d2 < best:
-                        d = math.sqrt(d2)
-                        if d > 0.0:
-                            best, out = d2, (d, cx, cy, (px - cx) / d, (py - cy) / d, 0.0)
-                        else:
-                            best, out = d2, (0.0, cx, cy, math.cos(aa), math.sin(aa), 0.0)
-        return _new_point(NearestPoint, out)
-
+                        best, out = d2, (0.0, cx, cy, math.cos(aa), math.sin(aa), 0.0)
+    return out
 
 def rectangle(width: float, height: float) -> Profile:
     w, h = width / 2, height / 2

@@ -14,7 +14,7 @@ import pytest
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 
-from drake_pinch.chain import chain_coefficients, finger_dynamics
+from drake_pinch.chain import chain_coefficients, finger_dynamics, tip_kinematics
 from drake_pinch.initial import finger_models
 from drake_pinch.scenario import Scenario
 
@@ -47,7 +47,7 @@ def test_mass_matrix_and_bias_match_multibody_plant(finger_plant):
         plant.SetPositionsAndVelocities(context, x)
         M_drake = plant.CalcMassMatrix(context)[np.ix_(vi, vi)]
         C_drake = plant.CalcBiasTerm(context)[vi]
-        fd = finger_dynamics(q.tolist(), v.tolist(), 0.0, L, mu)
+        fd = finger_dynamics(q, v, 0.0, L, mu)
         scale_M = np.abs(M_drake).max()
         np.testing.assert_allclose(np.array(fd.m), M_drake, rtol=0, atol=1e-12 * scale_M)
         np.testing.assert_allclose(np.array(fd.minv) @ M_drake, np.eye(3), rtol=0, atol=1e-9)
@@ -65,7 +65,7 @@ def test_tip_kinematics_match_finger_kinematics():
     for fk in finger_models(s):
         for _ in range(20):
             q, v = rng.uniform(-2.0, 2.0, 3), rng.uniform(-5.0, 5.0, 3)
-            d = finger_dynamics(q.tolist(), v.tolist(), fk.base[0], tuple(f.lengths), mu)
+            d = finger_dynamics(q, v, fk.base[0], tuple(f.lengths), mu)
             p, phi = fk.tip(q)
             Jv, _ = fk.jacobian(q)
             np.testing.assert_allclose([d.px, d.py], p, rtol=0, atol=1e-15)
@@ -75,3 +75,23 @@ def test_tip_kinematics_match_finger_kinematics():
             h = 1e-6
             Jdot = (fk.jacobian(q + h * v)[0] - fk.jacobian(q - h * v)[0]) / (2 * h)
             np.testing.assert_allclose([d.bias_x, d.bias_y], Jdot @ v, rtol=1e-6, atol=1e-9)
+
+
+def test_compiled_forward_kinematics_matches_finger_kinematics():
+    """chain.tip_kinematics, the one compiled FK the plant's and the controller's kernels
+    share, gives FingerKinematics' tip centre and link directions (any base, any lengths)."""
+    from drake_pinch.kinematics import FingerKinematics
+
+    rng = np.random.default_rng(9)
+    for _ in range(50):
+        base = tuple(rng.uniform(-0.05, 0.05, 2))
+        L = tuple(rng.uniform(0.01, 0.05, 3))
+        q = rng.uniform(-3.0, 3.0, 3)
+        px, py, c1, s1, c2, s2, c3, s3 = tip_kinematics(*q, *base, *L)
+        fk = FingerKinematics(base, L)
+        p, phi = fk.tip(q)
+        np.testing.assert_allclose([px, py], p, rtol=0, atol=1e-15)
+        joints = fk.joint_positions(q)
+        for j, (c, s_) in enumerate(((c1, s1), (c2, s2), (c3, s3))):
+            np.testing.assert_allclose(L[j] * np.array([c, s_]), joints[j + 1] - joints[j],
+                                       rtol=0, atol=1e-15)

@@ -192,14 +192,16 @@ def test_plant_terms_and_monitor():
     rng = np.random.default_rng(5)
     v = rng.uniform(-1, 1, 9) * np.r_[[3.0] * 6, 0.05, 0.05, 3.0]
     x = np.concatenate([q, x_o, v])
-    kin, dxd1, dxd2, resid = plant.energy_terms(x)
+    kin, dxd1, dxd2, resid, tips = plant.energy_terms(x)
+    assert tips == 0.0  # E_tips of a state without it
     assert kin == pytest.approx(0.5 * v @ plant.mass_matrix(x) @ v, rel=1e-12)
     G = plant.constraint_rows(x)
     assert resid == pytest.approx(np.abs(G @ v).max(), rel=1e-12)
     ev = plant._evaluate(list(x))
     assert (dxd1, dxd2) == (ev.contacts[0].dxd, ev.contacts[1].dxd)
     finger_state = x[np.r_[0:6, 9:15]]
-    e = LyapunovMonitor(s).energy(finger_state, np.zeros(14), [kin, dxd1, dxd2, resid], 0.0,
-                                  0.0, s.controller.f_d)
+    e = LyapunovMonitor(s).energy(finger_state, np.zeros(14), [kin, dxd1, dxd2, resid, 0.25],
+                                  0.5, 0.0, s.controller.f_d)
+    assert e[ENERGY_FIELDS.index("W_integral")] == 0.75  # ∫ k_v |q̇|² dt + E_tips
     W = s.controller.k_v * (v[:6] @ v[:6]) + s.tips.damping * (dxd1**2 + dxd2**2)
     assert e[ENERGY_FIELDS.index("W")] == pytest.approx(W, rel=1e-12)

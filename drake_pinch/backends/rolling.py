@@ -32,11 +32,14 @@ Ports of the system (`RollingPinchPlant`):
         this backend is continuous, so implicit_damping is False).
     Output "finger_state" (12), "object_state" (6), "contacts" (14): layout of
         drake_pinch.backends (λ_i needs the torque input: "contacts" has direct feedthrough).
-    Output "energy_terms" (4), lyapunov.PLANT_TERMS: [K, Δẋ_1, Δẋ_2, residual], the kinetic
-        energy (J), the tips' deformation rates (m/s, 0 where a tip does not touch) and the
-        constraint residual max_i |A_iᵀ ẋ| (m/s): what only the plant knows of V and W.
+    Output "energy_terms" (5), lyapunov.PLANT_TERMS: [K, Δẋ_1, Δẋ_2, residual, E_tips], the
+        kinetic energy (J), the tips' deformation rates (m/s, 0 where a tip does not touch),
+        the constraint residual max_i |A_iᵀ ẋ| (m/s) and E_tips: what only the plant knows of V
+        and W.
 
-State: continuous, [x (9), ẋ (9)].
+State: continuous, [x (9), ẋ (9), E_tips (1)], E_tips = ∫ ξ Σ_i Δẋ_i² dt, the energy the tips'
+damping has dissipated (J; zeroed by set_state). Integrating it here, inside the derivative the
+plant computes anyway, spares the Lyapunov monitor an evaluation of the plant per derivative.
 
 `RollingBackend` (registry name "rolling") adds it to a diagram; `configure_simulator(simulator,
 scenario)` chooses the integrator measured fastest for it (see INTEGRATOR below).
@@ -52,9 +55,9 @@ from pydrake.common.value import Value
 from pydrake.systems.analysis import ResetIntegratorFromFlags
 from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
-from ..chain import FingerDynamics, chain_coefficients, finger_dynamics, mat_vec
+from ..chain import FingerDynamics, chain_coefficients, finger_dynamics, mat_vec, njit
 from ..lyapunov import ENERGY_FIELDS, ENERGY_SIZE, PLANT_TERMS, LyapunovMonitor
-from ..profiles import moment_of_inertia, profile_for
+from ..profiles import moment_of_inertia, nearest_point, profile_for
 from ..scenario import Scenario
 from . import CONTACT_SIZE, Backend, PlantPorts, Sources
 
@@ -120,7 +123,193 @@ class Evaluation(NamedTuple):
     forces: tuple[float, float]
 
 
-_new = tuple.__new__  # builds a NamedTuple without its Python-level __new__ (hot path)
+# ----------------------------------------------------------------------------------------------
+# The model, compiled (drake_pinch.chain.njit). One call of rolling_kernel evaluates everything
+# the plant's ports need at a state and torque: [ẋ (18) | contacts (14) | energy_terms (4)].
+_N_X = 19  # [x (9), ẋ (9), E_tips]
+_XDOT, _CONTACTS, _TERMS = slice(0, 19), slice(19, 33), slice(33, 38)
+_OUT_SIZE = 38
+# Layout of the parameter vector: r, k, ξ, κ, base x of finger 2, m_o, I_o, L (3), μ (3×3 rows).
+_P_SIZE = 19
+_ZERO3 = (0.0, 0.0, 0.0)
+
+
+@njit
+def tip_contact(fk, xo, yo, co, so, vox, voy, wo, r, lines, arcs):
+    """(touching, Contact) of one tip. For a tip that does not touch (Δx = r - distance ≤ 0)
+    only dx, the nearest point (cx, cy) and the inward normal there are set."""
+    px, py, Jx, Jy, vx, vy, bx, by = (fk.px, fk.py, fk.jx, fk.jy, fk.vx, fk.vy, fk.bias_x,
+                                      fk.bias_y)
+    # Tip centre in the object frame.
+    dx, dy = px - xo, py - yo
+    lx, ly = co * dx + so * dy, -so * dx + co * dy
+    dist, cxo, cyo, nox, noy, rho = nearest_point(lines, arcs, lx, ly)
+    nx, ny = -(co * nox - so * noy), -(so * nox + co * noy)  # inward normal n_i
+    if not dist < r:  # out of reach of the undeformed tip (or not finite)
+        return False, Contact(_ZERO3, _ZERO3, _ZERO3, _ZERO3, r - dist, 0.0, 0.0, 0.0,
+                              xo + co * cxo - so * cyo, yo + so * cxo + co * cyo, nx, ny)
+    # Δx ≥ r (tip centre inside the object) is outside the model's validity; the formulas
+    # stay smooth there so that an integrator's trial step can be rejected.
+    tx, ty = -ny, nx  # t_i = R(90°) n_i
+    rd = dist  # r - Δx_i
+    Dx = r - dist  # Δx_i
+    cx, cy = px + rd * nx, py + rd * ny  # eq. (1): c_i = p_t + (r - Δx) n_i
+    pocx, pocy = cx - xo, cy - yo
+    n_poc = nx * pocx + ny * pocy
+    t_poc = tx * pocx + ty * pocy
+    # A_i = [t J_v + (r - Δx) J_ω | -tᵀ | -nᵀ p_oc]; D_i = [n J_v | -nᵀ | tᵀ p_oc].
+    Af = (tx * Jx[0] + ty * Jy[0] + rd, tx * Jx[1] + ty * Jy[1] + rd,
+          tx * Jx[2] + ty * Jy[2] + rd)
+    Ao = (-tx, -ty, -n_poc)
+    Df = (nx * Jx[0] + ny * Jy[0], nx * Jx[1] + ny * Jy[1], nx * Jx[2] + ny * Jy[2])
+    Do = (-nx, -ny, t_poc)
+    # Normal velocity Δẋ_i = D_i ẋ; rate ω_n of n_i (line: θ̇_o; arc of radius ρ: θ̇_o plus
+    # the tip centre's tangential velocity relative to the object over ρ + r - Δx).
+    n_vt = nx * vx + ny * vy
+    Dxd = n_vt - nx * vox - ny * voy + t_poc * wo
+    if rho == _INF:
+        wn = wo
+    else:
+        # v_o at p_t: ṗ_o + θ̇_o R(90°)(p_t - p_o); e⊥ = R(90°) n_out = -t.
+        rvx = vx - (vox - wo * dy)
+        rvy = vy - (voy + wo * dx)
+        wn = wo - (tx * rvx + ty * rvy) / (rho + rd)
+    phid = fk.phid
+    cdx = vx - Dxd * nx + rd * wn * tx
+    cdy = vy - Dxd * ny + rd * wn * ty
+    # Ȧ_i ẋ, with ṫ = -ω_n n, ṅ = ω_n t, d(r - Δx)/dt = -Δẋ.
+    Adot = (-wn * n_vt + tx * bx + ty * by - Dxd * phid + wn * (nx * vox + ny * voy)
+            - wo * (wn * t_poc + nx * (cdx - vox) + ny * (cdy - voy)))
+    Av = tx * vx + ty * vy + rd * phid - tx * vox - ty * voy - n_poc * wo
+    return True, Contact(Af, Ao, Df, Do, Dx, Dxd, Adot, Av, cx, cy, nx, ny)
+
+
+@njit
+def _finger_block(fk, touch, c, f, u0, u1, u2):
+    """y = M_i⁻¹(u_i - C_i q̇_i - D_iiᵀ f_i), Y = M_i⁻¹ A_iiᵀ and the object's -D_i3ᵀ f_i."""
+    Mi, Cq = fk.minv, fk.cqd
+    h0, h1, h2 = u0 - Cq[0], u1 - Cq[1], u2 - Cq[2]
+    ho = _ZERO3
+    if touch:
+        Df, Do = c.df, c.do
+        h0 -= Df[0] * f
+        h1 -= Df[1] * f
+        h2 -= Df[2] * f
+        ho = (-(Do[0] * f), -(Do[1] * f), -(Do[2] * f))
+    r0, r1, r2 = Mi
+    y = (r0[0] * h0 + r0[1] * h1 + r0[2] * h2,
+         r1[0] * h0 + r1[1] * h1 + r1[2] * h2,
+         r2[0] * h0 + r2[1] * h1 + r2[2] * h2)
+    a0, a1, a2 = c.af
+    Y = (r0[0] * a0 + r0[1] * a1 + r0[2] * a2,
+         r1[0] * a0 + r1[1] * a1 + r1[2] * a2,
+         r2[0] * a0 + r2[1] * a1 + r2[2] * a2)
+    return y, Y, ho
+
+
+@njit
+def _constraint_row(c, y, Y, yox, yoy, yot, inv_m, inv_I, kappa):
+    """(a_i M_s⁻¹ a_iᵀ, a_i y + Ȧ_i ẋ + κ A_i ẋ) of a touching tip."""
+    Af, Ao = c.af, c.ao
+    g = (Af[0] * Y[0] + Af[1] * Y[1] + Af[2] * Y[2]
+         + (Ao[0] * Ao[0] + Ao[1] * Ao[1]) * inv_m + Ao[2] * Ao[2] * inv_I)
+    rhs = (Af[0] * y[0] + Af[1] * y[1] + Af[2] * y[2]
+           + Ao[0] * yox + Ao[1] * yoy + Ao[2] * yot + c.adot + kappa * c.av)
+    return g, rhs
+
+
+@njit
+def accelerations(fk1, t1, c1, fk2, t2, c2, f1, f2, u, m_o, I_o, kappa):
+    """(ẍ (9-tuple), λ_1, λ_2): eq. (8)-(9) in index-1 form, for the fingers' dynamics, the
+    contacts (t_i: touching) and normal forces f_i, and the torques u (6)."""
+    inv_m, inv_I = 1.0 / m_o, 1.0 / I_o
+    # Unconstrained accelerations y = M_s⁻¹ ([u - C q̇; 0] - Σ D_iᵀ f_i), the columns
+    # Y_i = M_i⁻¹ A_iiᵀ, and the rows (a_i M_s⁻¹ a_jᵀ) λ = a_i y + Ȧ_i ẋ + κ A_i ẋ.
+    y1, Y1, ho1 = _finger_block(fk1, t1, c1, f1, u[0], u[1], u[2])
+    y2, Y2, ho2 = _finger_block(fk2, t2, c2, f2, u[3], u[4], u[5])
+    hox = 0.0 + ho1[0] + ho2[0]
+    hoy = 0.0 + ho1[1] + ho2[1]
+    hot = 0.0 + ho1[2] + ho2[2]
+    yox, yoy, yot = hox * inv_m, hoy * inv_m, hot * inv_I
+    g1, rhs1, g2, rhs2 = 1.0, 0.0, 1.0, 0.0
+    if t1:
+        g1, rhs1 = _constraint_row(c1, y1, Y1, yox, yoy, yot, inv_m, inv_I, kappa)
+    if t2:
+        g2, rhs2 = _constraint_row(c2, y2, Y2, yox, yoy, yot, inv_m, inv_I, kappa)
+    g12 = 0.0
+    if t1 and t2:
+        A1, A2 = c1.ao, c2.ao
+        g12 = (A1[0] * A2[0] + A1[1] * A2[1]) * inv_m + A1[2] * A2[2] * inv_I
+    det = g1 * g2 - g12 * g12
+    lam1 = (g2 * rhs1 - g12 * rhs2) / det
+    lam2 = (g1 * rhs2 - g12 * rhs1) / det
+    if t1:
+        y1 = (y1[0] - Y1[0] * lam1, y1[1] - Y1[1] * lam1, y1[2] - Y1[2] * lam1)
+        Ao = c1.ao
+        yox -= Ao[0] * inv_m * lam1
+        yoy -= Ao[1] * inv_m * lam1
+        yot -= Ao[2] * inv_I * lam1
+    if t2:
+        y2 = (y2[0] - Y2[0] * lam2, y2[1] - Y2[1] * lam2, y2[2] - Y2[2] * lam2)
+        Ao = c2.ao
+        yox -= Ao[0] * inv_m * lam2
+        yoy -= Ao[1] * inv_m * lam2
+        yot -= Ao[2] * inv_I * lam2
+    return (y1[0], y1[1], y1[2], y2[0], y2[1], y2[2], yox, yoy, yot), lam1, lam2
+
+
+@njit
+def _evaluate_kernel(x, P, lines, arcs):
+    """Fingers' dynamics, contacts and normal forces at the state x (18)."""
+    r, k, xi = P[0], P[1], P[2]
+    L = (P[7], P[8], P[9])
+    mu = ((P[10], P[11], P[12]), (P[13], P[14], P[15]), (P[16], P[17], P[18]))
+    xo, yo, th = x[6], x[7], x[8]
+    vox, voy, wo = x[15], x[16], x[17]
+    co, so = math.cos(th), math.sin(th)
+    fk1 = finger_dynamics(x[0:3], x[9:12], 0.0, L, mu)
+    fk2 = finger_dynamics(x[3:6], x[12:15], P[4], L, mu)
+    t1, c1 = tip_contact(fk1, xo, yo, co, so, vox, voy, wo, r, lines, arcs)
+    t2, c2 = tip_contact(fk2, xo, yo, co, so, vox, voy, wo, r, lines, arcs)
+    f1 = k * c1.dx * c1.dx + xi * c1.dxd if t1 else 0.0
+    f2 = k * c2.dx * c2.dx + xi * c2.dxd if t2 else 0.0
+    return fk1, t1, c1, fk2, t2, c2, f1, f2
+
+
+@njit
+def rolling_kernel(x, u, P, lines, arcs, xdot, out):
+    """Writes the time derivative of the state x (19) into xdot (19) and [contacts (14,
+    CONTACT_FIELDS per tip) | energy_terms (5)] into out (19), for the torques u (6), the
+    parameters P (_P_SIZE) and the profile's FastProfile arrays."""
+    fk1, t1, c1, fk2, t2, c2, f1, f2 = _evaluate_kernel(x, P, lines, arcs)
+    acc, lam1, lam2 = accelerations(fk1, t1, c1, fk2, t2, c2, f1, f2, u, P[5], P[6], P[3])
+    for j in range(9):
+        xdot[j] = x[9 + j]
+        xdot[9 + j] = acc[j]
+    dxd1 = c1.dxd if t1 else 0.0
+    dxd2 = c2.dxd if t2 else 0.0
+    xdot[18] = P[2] * dxd1 * dxd1 + P[2] * dxd2 * dxd2  # ξ Σ Δẋ_i²: the tips' dissipation
+    o = 0
+    for t, c, f, lam in ((t1, c1, f1, lam1), (t2, c2, f2, lam2)):
+        out[o] = f if t else 0.0
+        out[o + 1] = lam if t else 0.0
+        out[o + 2], out[o + 3], out[o + 4], out[o + 5], out[o + 6] = c.cx, c.cy, c.nx, c.ny, c.dx
+        o += 7
+    kin = 0.0
+    for fk, v0, v1, v2 in ((fk1, x[9], x[10], x[11]), (fk2, x[12], x[13], x[14])):
+        Mv = mat_vec(fk.m, (v0, v1, v2))
+        kin += 0.5 * (v0 * Mv[0] + v1 * Mv[1] + v2 * Mv[2])
+    kin += 0.5 * (P[5] * (x[15] ** 2 + x[16] ** 2) + P[6] * x[17] ** 2)
+    resid = 0.0
+    if t1:
+        resid = max(resid, abs(c1.av))
+    if t2:
+        resid = max(resid, abs(c2.av))
+    out[14] = kin
+    out[15] = dxd1
+    out[16] = dxd2
+    out[17] = resid
+    out[18] = x[18]
 
 
 class RollingPinchPlant(LeafSystem):
@@ -150,7 +339,15 @@ class RollingPinchPlant(LeafSystem):
         self.m_o = float(s.object.mass)
         self.I_o = float(moment_of_inertia(self.profile, s.object.mass))
 
-        self.DeclareContinuousState(9, 9, 0)
+        P = np.zeros(_P_SIZE)
+        P[:7] = (self.r, self.k, self.xi, self.kappa, self.bases[1], self.m_o, self.I_o)
+        P[7:10] = self.L
+        P[10:19] = np.ravel(self.mu)
+        self._P = P
+        self._lines, self._arcs = self._geo.lines, self._geo.arcs
+        self._scratch = np.zeros(_OUT_SIZE - _N_X)  # the derivative's unused ports part
+
+        self.DeclareContinuousState(9, 9, 1)
         self._torque = self.DeclareVectorInputPort("torque", 6)
         # Time is a prerequisite of everything computed from the state although nothing uses
         # it: Drake's error-controlled integrators restore xc after a rejected step through a
@@ -158,218 +355,71 @@ class RollingPinchPlant(LeafSystem):
         # notify. Without the time ticket, finger_state would stay at the rejected trial state
         # and the controller would be evaluated on it (measured with runge_kutta5: NaN blow-up).
         state = {self.time_ticket(), self.xc_ticket()}
-        # The model's evaluation at a state (Evaluation), and with the torques the
-        # accelerations and λ: computed once per state however many ports read them.
-        self._geometry = self.DeclareCacheEntry(
-            "geometry", ValueProducer(allocate=Value[object]().Clone,
-                                      calc=self._calc_geometry), state)
-        torque = {self.input_port_ticket(self._torque.get_index())}
-        self._dynamics = self.DeclareCacheEntry(
-            "dynamics", ValueProducer(allocate=Value[object]().Clone,
-                                      calc=self._calc_dynamics),
-            state | torque | {self._geometry.ticket()})
+        # One kernel call per (state, torque) fills [ẋ | contacts | energy_terms] for the
+        # output ports (read at log times); the derivative calls the kernel itself.
+        self._eval = self.DeclareCacheEntry(
+            "rolling_kernel", ValueProducer(allocate=Value[object](np.zeros(_OUT_SIZE)).Clone,
+                                            calc=self._calc_kernel),
+            state | {self.input_port_ticket(self._torque.get_index())})
         self.DeclareVectorOutputPort("finger_state", 12, self._calc_finger_state,
                                      prerequisites_of_calc=state)
         self.DeclareVectorOutputPort("object_state", 6, self._calc_object_state,
                                      prerequisites_of_calc=state)
+        evaluated = {self._eval.ticket()}
         self.DeclareVectorOutputPort("contacts", 2 * CONTACT_SIZE, self._calc_contacts,
-                                     prerequisites_of_calc={self._dynamics.ticket()})
+                                     prerequisites_of_calc=evaluated)
         self.DeclareVectorOutputPort("energy_terms", len(PLANT_TERMS), self._calc_energy_terms,
-                                     prerequisites_of_calc={self._geometry.ticket()})
+                                     prerequisites_of_calc=evaluated)
 
     # ------------------------------------------------------------------------------------------
-    # The model.
-    def _contact(self, fk: FingerDynamics, xo, yo, co, so, vox, voy, wo) -> Contact | None:
-        """Geometry and constraint rows of one tip (Contact); None when it does not touch."""
-        px, py, Jx, Jy, vx, vy, bx, by = fk[:8]
-        # Tip centre in the object frame.
-        dx, dy = px - xo, py - yo
-        lx, ly = co * dx + so * dy, -so * dx + co * dy
-        dist, cxo, cyo, nox, noy, rho = self._geo.query(lx, ly)
-        if dist >= self.r:
-            return None  # out of reach of the undeformed tip
-        # Δx ≥ r (tip centre inside the object) is outside the model's validity; the formulas
-        # stay smooth there so that an integrator's trial step can be rejected.
-        nx, ny = -(co * nox - so * noy), -(so * nox + co * noy)  # inward normal n_i
-        tx, ty = -ny, nx  # t_i = R(90°) n_i
-        rd = dist  # r - Δx_i
-        Dx = self.r - dist  # Δx_i
-        cx, cy = px + rd * nx, py + rd * ny  # eq. (1): c_i = p_t + (r - Δx) n_i
-        pocx, pocy = cx - xo, cy - yo
-        n_poc = nx * pocx + ny * pocy
-        t_poc = tx * pocx + ty * pocy
-        # A_i = [t J_v + (r - Δx) J_ω | -tᵀ | -nᵀ p_oc]; D_i = [n J_v | -nᵀ | tᵀ p_oc].
-        Af = (tx * Jx[0] + ty * Jy[0] + rd, tx * Jx[1] + ty * Jy[1] + rd,
-              tx * Jx[2] + ty * Jy[2] + rd)
-        Ao = (-tx, -ty, -n_poc)
-        Df = (nx * Jx[0] + ny * Jy[0], nx * Jx[1] + ny * Jy[1], nx * Jx[2] + ny * Jy[2])
-        Do = (-nx, -ny, t_poc)
-        # Normal velocity Δẋ_i = D_i ẋ; rate ω_n of n_i (line: θ̇_o; arc of radius ρ: θ̇_o plus
-        # the tip centre's tangential velocity relative to the object over ρ + r - Δx).
-        n_vt = nx * vx + ny * vy
-        Dxd = n_vt - nx * vox - ny * voy + t_poc * wo
-        if rho == _INF:
-            wn = wo
-        else:
-            # v_o at p_t: ṗ_o + θ̇_o R(90°)(p_t - p_o); e⊥ = R(90°) n_out = -t.
-            rvx = vx - (vox - wo * dy)
-            rvy = vy - (voy + wo * dx)
-            wn = wo - (tx * rvx + ty * rvy) / (rho + rd)
-        phid = fk.phid
-        cdx = vx - Dxd * nx + rd * wn * tx
-        cdy = vy - Dxd * ny + rd * wn * ty
-        # Ȧ_i ẋ, with ṫ = -ω_n n, ṅ = ω_n t, d(r - Δx)/dt = -Δẋ.
-        Adot = (-wn * n_vt + tx * bx + ty * by - Dxd * phid + wn * (nx * vox + ny * voy)
-                - wo * (wn * t_poc + nx * (cdx - vox) + ny * (cdy - voy)))
-        Av = tx * vx + ty * vy + rd * phid - tx * vox - ty * voy - n_poc * wo
-        return _new(Contact, (Af, Ao, Df, Do, Dx, Dxd, Adot, Av, cx, cy, nx, ny))
-
+    # The model (Python views of the compiled kernel, for tests and the helpers below).
     def _evaluate(self, x) -> Evaluation:
-        """Kinematics, contact geometry and normal forces at the state x (18 floats)."""
-        xo, yo, th = x[6], x[7], x[8]
-        vox, voy, wo = x[15], x[16], x[17]
-        co, so = math.cos(th), math.sin(th)
-        fk1 = finger_dynamics(x[0:3], x[9:12], self.bases[0], self.L, self.mu)
-        fk2 = finger_dynamics(x[3:6], x[12:15], self.bases[1], self.L, self.mu)
-        c1 = self._contact(fk1, xo, yo, co, so, vox, voy, wo)
-        c2 = self._contact(fk2, xo, yo, co, so, vox, voy, wo)
-        k, xi = self.k, self.xi
-        f1 = 0.0 if c1 is None else k * c1.dx * c1.dx + xi * c1.dxd
-        f2 = 0.0 if c2 is None else k * c2.dx * c2.dx + xi * c2.dxd
-        return _new(Evaluation, ((fk1, fk2), (c1, c2), (f1, f2)))
+        """Kinematics, contact geometry and normal forces at the state x (18)."""
+        fk1, t1, c1, fk2, t2, c2, f1, f2 = _evaluate_kernel(
+            np.asarray(x, dtype=float), self._P, self._lines, self._arcs)
+        return Evaluation((fk1, fk2), (c1 if t1 else None, c2 if t2 else None), (f1, f2))
 
-    def _accelerations(self, ev: Evaluation, u) -> tuple[list, float, float]:
-        """(ẍ (9), λ_1, λ_2) for an evaluation and the torques u (6): eq. (8)-(9), index 1."""
-        (fk1, fk2), (c1, c2), (f1, f2) = ev
-        inv_m, inv_I = 1.0 / self.m_o, 1.0 / self.I_o
-        kappa = self.kappa
-        # Unconstrained accelerations y = M_s⁻¹ ([u - C q̇; 0] - Σ D_iᵀ f_i), the columns
-        # Y_i = M_i⁻¹ A_iiᵀ, and the rows (a_i M_s⁻¹ a_jᵀ) λ = a_i y + Ȧ_i ẋ + κ A_i ẋ.
-        hox = hoy = hot = 0.0
-        blocks = []
-        for fk, c, f, u0, u1, u2 in ((fk1, c1, f1, u[0], u[1], u[2]),
-                                     (fk2, c2, f2, u[3], u[4], u[5])):
-            Mi, Cq = fk.minv, fk.cqd
-            h0, h1, h2 = u0 - Cq[0], u1 - Cq[1], u2 - Cq[2]
-            if c is not None:
-                Df, Do = c.df, c.do
-                h0 -= Df[0] * f
-                h1 -= Df[1] * f
-                h2 -= Df[2] * f
-                hox -= Do[0] * f
-                hoy -= Do[1] * f
-                hot -= Do[2] * f
-            r0, r1, r2 = Mi
-            y = (r0[0] * h0 + r0[1] * h1 + r0[2] * h2,
-                 r1[0] * h0 + r1[1] * h1 + r1[2] * h2,
-                 r2[0] * h0 + r2[1] * h1 + r2[2] * h2)
-            if c is None:
-                blocks.append((y, None))
-                continue
-            a0, a1, a2 = c.af
-            Y = (r0[0] * a0 + r0[1] * a1 + r0[2] * a2,
-                 r1[0] * a0 + r1[1] * a1 + r1[2] * a2,
-                 r2[0] * a0 + r2[1] * a1 + r2[2] * a2)
-            blocks.append((y, Y))
-        yox, yoy, yot = hox * inv_m, hoy * inv_m, hot * inv_I
-        g = [1.0, 1.0]
-        rhs = [0.0, 0.0]
-        for i, c in enumerate((c1, c2)):
-            if c is None:
-                continue
-            y, Y = blocks[i]
-            Af, Ao = c.af, c.ao
-            g[i] = (Af[0] * Y[0] + Af[1] * Y[1] + Af[2] * Y[2]
-                    + (Ao[0] * Ao[0] + Ao[1] * Ao[1]) * inv_m + Ao[2] * Ao[2] * inv_I)
-            rhs[i] = (Af[0] * y[0] + Af[1] * y[1] + Af[2] * y[2]
-                      + Ao[0] * yox + Ao[1] * yoy + Ao[2] * yot + c.adot + kappa * c.av)
-        if c1 is not None and c2 is not None:
-            A1, A2 = c1.ao, c2.ao
-            g12 = (A1[0] * A2[0] + A1[1] * A2[1]) * inv_m + A1[2] * A2[2] * inv_I
-        else:
-            g12 = 0.0
-        det = g[0] * g[1] - g12 * g12
-        lam1 = (g[1] * rhs[0] - g12 * rhs[1]) / det
-        lam2 = (g[0] * rhs[1] - g12 * rhs[0]) / det
-        acc = []
-        for (y, Y), lam, c in ((blocks[0], lam1, c1), (blocks[1], lam2, c2)):
-            if c is None:
-                acc.extend(y)
-            else:
-                acc.extend((y[0] - Y[0] * lam, y[1] - Y[1] * lam, y[2] - Y[2] * lam))
-                Ao = c.ao
-                yox -= Ao[0] * inv_m * lam
-                yoy -= Ao[1] * inv_m * lam
-                yot -= Ao[2] * inv_I * lam
-        acc.extend((yox, yoy, yot))
-        return acc, lam1, lam2
+    def evaluate_all(self, x, u) -> np.ndarray:
+        """[ẋ (19) | contacts (14) | energy_terms (5)] at the state x (19; 18: E_tips = 0) and
+        torques u (6)."""
+        out = np.zeros(_OUT_SIZE)
+        x = np.concatenate([np.asarray(x, dtype=float), [0.0] * (_N_X - len(x))])
+        rolling_kernel(x, np.asarray(u, dtype=float), self._P, self._lines, self._arcs,
+                       out[_XDOT], out[_XDOT.stop:])
+        return out
 
     # ------------------------------------------------------------------------------------------
     # Drake callbacks.
     def _state(self, context):
         return context.get_continuous_state_vector().CopyToVector()
 
-    def _calc_geometry(self, context, value):
-        x = self._state(context).tolist()
-        value.set_value((x, self._evaluate(x)))
-
-    def _calc_dynamics(self, context, value):
-        x, ev = self._geometry.Eval(context)
-        value.set_value(self._accelerations(ev, self._torque.Eval(context).tolist()))
+    def _calc_kernel(self, context, value):
+        out = value.get_mutable_value()
+        rolling_kernel(self._state(context), self._torque.Eval(context), self._P, self._lines,
+                       self._arcs, out[_XDOT], out[_XDOT.stop:])
 
     def DoCalcTimeDerivatives(self, context, derivatives):
-        x = self._geometry.Eval(context)[0]
-        acc = self._dynamics.Eval(context)[0]
-        derivatives.get_mutable_vector().SetFromVector(np.array(x[9:18] + acc))
+        # The kernel writes into the derivative vector itself (a BasicVector's numpy view).
+        rolling_kernel(self._state(context), self._torque.Eval(context), self._P, self._lines,
+                       self._arcs, derivatives.get_mutable_vector().get_mutable_value(),
+                       self._scratch)
 
     def _calc_finger_state(self, context, output: BasicVector):
-        x = self._state(context)
-        output.SetFromVector(x[_FINGER_STATE])
+        output.SetFromVector(self._state(context)[_FINGER_STATE])
 
     def _calc_object_state(self, context, output: BasicVector):
-        x = self._state(context)
-        output.SetFromVector(x[_OBJECT_STATE])
+        output.SetFromVector(self._state(context)[_OBJECT_STATE])
 
     def _calc_contacts(self, context, output: BasicVector):
-        x, ev = self._geometry.Eval(context)
-        _, lam1, lam2 = self._dynamics.Eval(context)
-        out = np.zeros(2 * CONTACT_SIZE)
-        for i, (c, fk, lam) in enumerate(zip(ev.contacts, ev.fks, (lam1, lam2))):
-            if c is None:  # separated: no force; Δx = r - distance < 0, nearest point, normal
-                out[CONTACT_SIZE * i:CONTACT_SIZE * (i + 1)] = (0.0, 0.0) + self._gap(fk, x)
-            else:
-                out[CONTACT_SIZE * i:CONTACT_SIZE * (i + 1)] = (
-                    ev.forces[i], lam, c.cx, c.cy, c.nx, c.ny, c.dx)
-        output.SetFromVector(out)
-
-    def _gap(self, fk: FingerDynamics, x):
-        """(cx, cy, nx, ny, Δx) of a tip that does not touch (Δx = r - distance ≤ 0)."""
-        xo, yo, co, so = x[6], x[7], math.cos(x[8]), math.sin(x[8])
-        dx, dy = fk.px - xo, fk.py - yo
-        q = self._geo.query(co * dx + so * dy, -so * dx + co * dy)
-        return (xo + co * q.cx - so * q.cy, yo + so * q.cx + co * q.cy,
-                -(co * q.nx - so * q.ny), -(so * q.nx + co * q.ny), self.r - q.d)
-
-    def energy_terms(self, x, ev: Evaluation | None = None) -> np.ndarray:
-        """[K, Δẋ_1, Δẋ_2, residual] (lyapunov.PLANT_TERMS) at the state x (18)."""
-        x = list(x)
-        ev = self._evaluate(x) if ev is None else ev
-        kin = 0.0
-        for fk, v in zip(ev.fks, (x[9:12], x[12:15])):
-            Mv = mat_vec(fk.m, v)
-            kin += 0.5 * (v[0] * Mv[0] + v[1] * Mv[1] + v[2] * Mv[2])
-        kin += 0.5 * (self.m_o * (x[15] ** 2 + x[16] ** 2) + self.I_o * x[17] ** 2)
-        resid = 0.0
-        dxd = [0.0, 0.0]
-        for i, c in enumerate(ev.contacts):
-            if c is not None:
-                dxd[i] = c.dxd
-                resid = max(resid, abs(c.av))
-        return np.array([kin, dxd[0], dxd[1], resid])
+        output.SetFromVector(self._eval.Eval(context)[_CONTACTS])
 
     def _calc_energy_terms(self, context, output: BasicVector):
-        x, ev = self._geometry.Eval(context)
-        output.SetFromVector(self.energy_terms(x, ev))
+        output.SetFromVector(self._eval.Eval(context)[_TERMS])
+
+    def energy_terms(self, x) -> np.ndarray:
+        """[K, Δẋ_1, Δẋ_2, residual, E_tips] (lyapunov.PLANT_TERMS) at the state x (18 or
+        19)."""
+        return self.evaluate_all(x, np.zeros(6))[_TERMS]
 
     # ------------------------------------------------------------------------------------------
     # Helpers for the backend contract.
@@ -398,16 +448,16 @@ class RollingPinchPlant(LeafSystem):
         """M_s (9×9) at state x."""
         Ms = np.zeros((9, 9))
         for i in range(2):
-            fk = finger_dynamics(list(x[3 * i:3 * i + 3]), [0.0] * 3, self.bases[i], self.L,
-                                 self.mu)
+            fk = finger_dynamics(np.asarray(x[3 * i:3 * i + 3], dtype=float), np.zeros(3),
+                                 self.bases[i], self.L, self.mu)
             Ms[3 * i:3 * i + 3, 3 * i:3 * i + 3] = np.array(fk.m)
         Ms[6:9, 6:9] = np.diag([self.m_o, self.m_o, self.I_o])
         return Ms
 
     def set_state(self, root_context, q6, v6, xo3, vo3, project: bool = True) -> None:
-        """Sets [q, x_o, q̇, ẋ_o]. With `project` the velocities are projected M_s-orthogonally
-        onto the rolling constraint Aᵀẋ = 0 (what an impulsive constraint would do); zero
-        velocities are left unchanged."""
+        """Sets [q, x_o, q̇, ẋ_o] and zeroes E_tips. With `project` the velocities are projected
+        M_s-orthogonally onto the rolling constraint Aᵀẋ = 0 (what an impulsive constraint
+        would do); zero velocities are left unchanged."""
         x = np.concatenate([q6, xo3]).astype(float)
         v = np.concatenate([v6, vo3]).astype(float)
         if project and np.any(v):
@@ -417,7 +467,7 @@ class RollingPinchPlant(LeafSystem):
                 Minv_GT = np.linalg.solve(self.mass_matrix(x), G.T)
                 v = v - Minv_GT @ np.linalg.solve(G @ Minv_GT, G @ v)
         context = self.GetMyMutableContextFromRoot(root_context)
-        context.SetContinuousState(np.concatenate([x, v]))
+        context.SetContinuousState(np.concatenate([x, v, [0.0]]))
 
 
 class RollingBackend(Backend):
