@@ -61,6 +61,7 @@ def derivative_cost(s, duration: float = 1.0) -> None:
     compiled kernels they call included, nested callbacks excluded); "framework" is the rest
     (Drake's integrator, ports, cache, loggers, the run monitor) per derivative."""
     from drake_pinch.backends.rolling import RollingPinchPlant
+    from drake_pinch.chain import JIT
     from drake_pinch.controller import PinchController
     from drake_pinch.lyapunov import LyapunovMonitor
     from drake_pinch.sim import build_diagram, make_simulator
@@ -93,7 +94,8 @@ def derivative_cost(s, duration: float = 1.0) -> None:
           f"{n / duration:.0f} derivatives/s): {cpu / n * 1e6:.1f} us CPU each, all included; "
           f"split (timed run, {cpu_timed * us:.1f} us): plant {parts[0] * us:.1f}, controller "
           f"{parts[1] * us:.1f}, monitor {parts[2] * us:.1f}, framework "
-          f"{(cpu_timed - sum(parts)) * us:.1f} us", flush=True)
+          f"{(cpu_timed - sum(parts)) * us:.1f} us; kernels: "
+          f"{'compiled (numba)' if JIT else 'pure Python (numba missing)'}", flush=True)
 
 
 def main():
@@ -103,15 +105,15 @@ def main():
     p.add_argument("--time-step", type=float, help="discrete plant step (hydroelastic), s")
     p.add_argument("--resolution-hint", type=float, help="tip mesh resolution hint, m")
     a = p.parse_args()
-    print(f"backend {a.backend}, {a.duration:g} s simulated per case")
-    print(f"{'case':34s} {'RTF':>6s} {'wall s':>7s}  {'par°':>8s} {'|fc-fd| N':>9s} "
-          f"{'(27)_1°':>8s} {'(27)_2°':>8s} {'max|qd|':>8s} {'settle s':>8s}  status")
     if a.backend == "rolling":
         s = load_scenario(CASES[0][0])
         s.simulation.backend, s.simulation.progress = "rolling", False
         s.controller.gamma.kind, s.controller.gamma.gamma_deg = "constant", CASES[0][1]
         validate(s)
         derivative_cost(s)
+    print(f"backend {a.backend}, {a.duration:g} s simulated per case")
+    print(f"{'case':34s} {'RTF':>6s} {'wall s':>7s}  {'par°':>8s} {'|fc-fd| N':>9s} "
+          f"{'(27)_1°':>8s} {'(27)_2°':>8s} {'max|qd|':>8s} {'settle s':>8s}  status")
     total_sim = total_wall = 0.0
     for preset, gamma, transition in CASES:
         s = load_scenario(preset)

@@ -24,8 +24,9 @@ A tip whose centre leaves the object's r-neighbourhood (Δx_i ≤ 0) has neither
 
 Finger dynamics M_i(q), C_i(q, q̇)q̇ are the closed-form planar-chain expressions of
 drake_pinch.chain; the contact geometry is the profile's FastProfile query. Per derivative this
-system does a few hundred float operations and no MultibodyPlant work; the model's evaluation at
-a state is a cache entry, computed once however many ports read it.
+system does a few hundred float operations and no MultibodyPlant work, in one compiled call
+(rolling_kernel, numba; plain Python where numba is missing, see chain.JIT) that writes into the
+derivative vector; the output ports read a cache entry filled by the same kernel.
 
 Ports of the system (`RollingPinchPlant`):
     Input  "torque" (6): joint torques [u1; u2] (the controller's full eq. (11), damping included:
@@ -67,11 +68,21 @@ __all__ = ["ENERGY_FIELDS", "ENERGY_SIZE", "RollingBackend", "RollingPinchPlant"
 #: Integration schemes set by configure_simulator. Measured on the default scenario (5 s, both
 #: objects): at accuracy 1e-6..1e-8 bogacki_shampine3 is the fastest (the step is bounded by the
 #: stiff joint damping, k_v/λmin(M) ≈ 3·10³ 1/s, more than by accuracy, and it costs three
-#: derivatives a step); at 1e-10 runge_kutta5 is (fewer steps). The implicit schemes (radau3,
-#: implicit_euler, velocity_implicit_euler) need 5-400× more derivatives at these accuracies.
+#: derivatives a step); at 1e-10 runge_kutta5 is (fewer steps). Remeasured with the compiled
+#: kernels (parallel, γ_s = 0°, 20 s, accuracy 1e-8): bogacki_shampine3 156k derivatives,
+#: runge_kutta5 181k (fewer in the first 0.5 s, where accuracy bounds the step; more once
+#: settled, where stability does: ~1.4k vs ~1.05k steps/s); the 1 ms log period costs ~10 %.
+#: The implicit schemes, whose Jacobian Drake takes by finite differences of the whole diagram,
+#: need far more derivatives (first 0.2 s: radau3 73k, implicit_euler 950k,
+#: velocity_implicit_euler 900k, against 10.6k for bogacki_shampine3).
 INTEGRATOR = "bogacki_shampine3"
 INTEGRATOR_TIGHT = "runge_kutta5"  # for accuracy < TIGHT_ACCURACY
 TIGHT_ACCURACY = 1e-9
+#: An accuracy for sweeps (simulation.accuracy): measured at 8 s on the parallel and half-disk
+#: presets (γ_s = 90°), the final joint angles stay within 7e-6° and the equilibrium report's
+#: residuals (°, N) within 2e-6 of those at 1e-10, for 1.5-1.7x less CPU than the default 1e-8
+#: (the stiff damping mode, not accuracy, bounds the step once the grasp settles).
+SWEEP_ACCURACY = 1e-6
 #: Largest step (s); the stiff modes keep the actual step below ~1 ms anyway.
 MAX_STEP = 0.01
 #: Smallest step (s) before a run counts as diverged (measured smallest: 5.5·10⁻⁶ s, the first).
