@@ -1,6 +1,7 @@
 """backends.drawing: the SceneGraph a backend that is not a MultibodyPlant draws through."""
 
 import numpy as np
+from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import DiagramBuilder
 
 from drake_pinch.backends.rolling import RollingPinchPlant
@@ -18,8 +19,10 @@ def test_drawing_adds_no_state_and_poses_the_sdformat_bodies():
     n_plant = alone.Build().CreateDefaultContext().num_continuous_states()
     pd = build_diagram(s)
     context = pd.diagram.CreateDefaultContext()
-    # The geometry-only plant is not a system of the diagram: the state is the rolling plant's.
-    assert context.num_continuous_states() == n_plant == 19
+    # The geometry-only plant is not a system of the diagram: the state is the rolling plant's
+    # and the Lyapunov monitor's (its one integral, ∫k_v|q̇|² dt).
+    assert context.num_continuous_states() == n_plant + 1 == 20
+    assert not any(isinstance(sys, MultibodyPlant) for sys in pd.diagram.GetSystems())
     assert context.num_discrete_state_groups() == 0
     sg = pd.ports.scene_graph
     assert sg is not None and pd.ports.plant is None
