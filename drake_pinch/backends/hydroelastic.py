@@ -9,6 +9,8 @@ with kp = 0, kd = k_v and a zero desired velocity, so SAP applies -k_v q̇ at th
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from pydrake.geometry import HydroelasticContactRepresentation
 from pydrake.math import RigidTransform
@@ -23,12 +25,8 @@ from pydrake.systems.framework import LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource
 
 from ..models import MODELS_DIR, PACKAGE, model_sources
-from ..profiles import profile_for
+from ..profiles import Line, profile_for
 from . import CONTACT_SIZE, Backend, PlantPorts
-
-
-def _rot90(v: np.ndarray) -> np.ndarray:
-    return np.array([-v[1], v[0]])
 
 
 class StateSplitter(LeafSystem):
@@ -55,6 +53,54 @@ class StateSplitter(LeafSystem):
         out.SetFromVector(self._x.Eval(context)[self._object_idx])
 
 
+class ScalarProfileQuery:
+    """Profile.query in scalar float arithmetic (the same formulas; ~10x faster per call).
+
+    The contact reporter runs at every plant step at a 1 kHz loop; numpy on 2-vectors made
+    Profile.query (~50 µs) the largest part of its cost. Agrees with Profile.query to ~1e-15.
+    """
+
+    def __init__(self, profile):
+        self._edges = []
+        for e in profile.edges:
+            if isinstance(e, Line):
+                (ax, ay), (bx, by) = e.p0, e.p1
+                ex, ey = bx - ax, by - ay
+                norm = math.hypot(ex, ey)
+                self._edges.append((False, ax, ay, ex, ey, 1.0 / (ex * ex + ey * ey),
+                                    ey / norm, -ex / norm))
+            else:
+                self._edges.append((True, e.center[0], e.center[1], e.radius, e.a0, e.a1))
+
+    def __call__(self, px: float, py: float) -> tuple[float, float, float]:
+        """(signed distance, outward normal x, y) of the boundary point nearest (px, py)."""
+        best = None
+        for e in self._edges:
+            if not e[0]:
+                _, ax, ay, ex, ey, inv, nx, ny = e
+                s_raw = ((px - ax) * ex + (py - ay) * ey) * inv
+                s = min(max(s_raw, 0.0), 1.0)
+                qx, qy, end = ax + s * ex, ay + s * ey, s != s_raw
+            else:
+                _, cx, cy, r, a0, a1 = e
+                a = a0 + (math.atan2(py - cy, px - cx) - a0) % (2 * math.pi)
+                end = a > a1
+                if end:  # outside the arc's span: nearest end point
+                    d0 = math.hypot(px - cx - r * math.cos(a0), py - cy - r * math.sin(a0))
+                    d1 = math.hypot(px - cx - r * math.cos(a1), py - cy - r * math.sin(a1))
+                    a = a0 if d0 < d1 else a1
+                nx, ny = math.cos(a), math.sin(a)
+                qx, qy = cx + r * nx, cy + r * ny
+            d = math.hypot(px - qx, py - qy)
+            if best is None or d < best[0] - 1e-15:
+                best = (d, qx, qy, nx, ny, end)
+        d, qx, qy, nx, ny, end = best
+        vx, vy = px - qx, py - qy
+        if end and d > 0:
+            return d, vx / d, vy / d
+        return (d if vx * nx + vy * ny >= 0 else -d), nx, ny
+
+
 class ContactReporter(LeafSystem):
     """ContactResults → one contact sample per tip (layout: backends.CONTACT_FIELDS).
 
@@ -72,48 +118,68 @@ class ContactReporter(LeafSystem):
         self._obj = object_geometry
         self._tip_bodies = list(tip_bodies)
         self._object_body = object_body
-        self._profile = profile
+        self._query = ScalarProfileQuery(profile)
+        self._tip_index = [int(b.index()) for b in tip_bodies]
+        self._object_index = int(object_body.index())
         self._r = radius
-        self._p_LT = np.array([0.0, tip_offset, 0.0])
+        self._offset = tip_offset
         self._results = self.DeclareAbstractInputPort(
             "contact_results", plant.get_contact_results_output_port().Allocate())
         self._poses = self.DeclareAbstractInputPort(
             "body_poses", plant.get_body_poses_output_port().Allocate())
         self.DeclareVectorOutputPort("contacts", 2 * CONTACT_SIZE, self._calc)
+        # Δx_i alone (no ContactResults): what a per-step grasp-loss check needs, ~10 µs.
+        self.DeclareVectorOutputPort("gaps", 2, self._calc_gaps,
+                                     prerequisites_of_calc={self._poses.ticket()})
 
-    def _calc(self, context, output):
-        results: ContactResults = self._results.Eval(context)
+    def _geometry(self, context):
+        """Per tip (n_x, n_y, Δx) in the world, from the body poses and the exact profile."""
         poses = self._poses.Eval(context)
-        X_WO = poses[int(self._object_body.index())]
-        R_WO = X_WO.rotation().matrix()[:2, :2]
-        X_OW = X_WO.inverse()
-        out = np.zeros(2 * CONTACT_SIZE)
-        normals = []
-        for i, body in enumerate(self._tip_bodies):
-            p_WT = poses[int(body.index())].multiply(self._p_LT)
-            q = self._profile.query(X_OW.multiply(p_WT)[:2])
+        X_WO = poses[self._object_index]
+        o, R_WO = X_WO.translation(), X_WO.rotation().matrix()
+        c, s = R_WO[0, 0], R_WO[1, 0]  # the object turns about z only (PlanarJoint)
+        out = []
+        for index in self._tip_index:
+            X_WT = poses[index]
+            t, R = X_WT.translation(), X_WT.rotation().matrix()
+            # Tip centre p_LT = (0, offset, 0) in link 3, then into the object frame.
+            px = t[0] + R[0, 1] * self._offset - o[0]
+            py = t[1] + R[1, 1] * self._offset - o[1]
+            d, nx, ny = self._query(c * px + s * py, -s * px + c * py)
             # Sphere on a convex body: the normal runs through the tip centre and the nearest
             # boundary point; inward = minus the profile's outward normal.
-            n = -(R_WO @ q.normal)
-            normals.append(n)
-            out[i * CONTACT_SIZE: (i + 1) * CONTACT_SIZE] = [0, 0, np.nan, np.nan, n[0], n[1],
-                                                             self._r - q.distance]
+            out.append((-(c * nx - s * ny), -(s * nx + c * ny), self._r - d))
+        return out
+
+    def _calc_gaps(self, context, output):
+        output.SetFromVector([g[2] for g in self._geometry(context)])
+
+    def _calc(self, context, output):
+        geometry = self._geometry(context)
+        out = []
+        for nx, ny, dx in geometry:
+            out += [0.0, 0.0, math.nan, math.nan, nx, ny, dx]
+        results: ContactResults = self._results.Eval(context)
         for k in range(results.num_hydroelastic_contacts()):
             info = results.hydroelastic_contact_info(k)
             surface = info.contact_surface()
-            ids = (surface.id_M(), surface.id_N())
-            if self._obj not in ids:
+            id_M, id_N = surface.id_M(), surface.id_N()
+            if id_M == self._obj:  # F_Ac_W acts on M's body
+                other, sign = id_N, 1.0
+            elif id_N == self._obj:
+                other, sign = id_M, -1.0
+            else:
                 continue
-            other = ids[1] if ids[0] == self._obj else ids[0]
             if other not in self._tips:
                 continue
             i = self._tips.index(other)
             F = info.F_Ac_W().translational()
-            F_obj = F if surface.id_M() == self._obj else -F  # F_Ac_W acts on M's body
-            n = normals[i]
+            fx, fy = sign * F[0], sign * F[1]
+            nx, ny = geometry[i][:2]
             c = surface.centroid()
             base = i * CONTACT_SIZE
-            out[base: base + 4] = [F_obj[:2] @ n, F_obj[:2] @ _rot90(n), c[0], c[1]]
+            # f along n, λ along t = R(90°) n
+            out[base: base + 4] = [fx * nx + fy * ny, fy * nx - fx * ny, c[0], c[1]]
         output.SetFromVector(out)
 
 
@@ -179,7 +245,7 @@ class HydroelasticBackend(Backend):
             torque_input=plant.get_actuation_input_port(),
             finger_state=splitter.GetOutputPort("finger_state"),
             object_state=splitter.GetOutputPort("object_state"),
-            contacts=reporter.get_output_port(),
+            contacts=reporter.GetOutputPort("contacts"),
             scene_graph=scene_graph,
             plant=plant,
         )
