@@ -11,6 +11,8 @@ from __future__ import annotations
 import tempfile
 from pathlib import Path
 
+import numpy as np
+
 from .profiles import Profile, moment_of_inertia, profile_for
 from .scenario import Scenario
 
@@ -20,7 +22,8 @@ PACKAGE = "drake_pinch"
 _FINGER = """<?xml version="1.0"?>
 <!--
   One planar 3-R finger of Psomopoulou et al. (Robotica 2018), Table I, with a soft
-  hemispherical tip, modelled as a compliant-hydroelastic sphere centred at the end of link 3.
+  hemispherical tip, modelled as a compliant-hydroelastic sphere centred at the end of link 3
+  (tetrahedral mesh in tip.vtk next to this file).
   At q = 0 the finger points along +y and every joint turns about +z. The model frame is the
   base link, which drake_pinch welds to the world (finger 1 at x = 0, finger 2 at x = d).
   Only the tip has collision geometry (rigid-rigid fallback contacts are a known source of
@@ -68,13 +71,18 @@ _TIP = """
       </visual>
       <collision name="tip">
         <pose>0 {L:.6g} 0 0 0 0</pose>     <!-- tip centre at the end of link 3 -->
-        <geometry><sphere><radius>{r:.6g}</radius></sphere></geometry>
+        <!-- A sphere of radius {r:.6g} m as a tetrahedral mesh (drake_pinch.models.tip_mesh_vtk).
+             Drake's own sphere mesh has inscribed facets (5-15 % under F = pi E d^2 (1 - 2d/3R)
+             at a 2.5 mm hint); this one has the sphere's volume: at 4 mm within -2..+12 % of
+             the law (mean +1 %) with 40 % of the contact polygons. -->
+        <geometry><mesh><uri>{tip_uri}</uri></mesh></geometry>
         <drake:proximity_properties>
           <drake:compliant_hydroelastic/>
           <!-- E = {E:.6g} Pa. The paper's k = 5e4 N/m^2 would mean E = k/pi = 1.6e4 Pa, which
                saturates at ~1.7 N; 2.5e5 Pa (soft silicone) deforms ~2.5 mm at 4 N. -->
           <drake:hydroelastic_modulus>{E:.6g}</drake:hydroelastic_modulus>
-          <!-- R/4 keeps the force within ~6 % of F = pi E d^2 (1 - 2d/3R) at 2 mm depth. -->
+          <!-- The mesh was made for a resolution hint of {hint:.6g} m (Drake ignores the hint
+               for a mesh file; it is kept here as the record). -->
           <drake:mesh_resolution_hint>{hint:.6g}</drake:mesh_resolution_hint>
           <!-- SAP ignores Hunt-Crossley; ~5e-4 s per geometry matches xi = 3 N s/m at 4 N. -->
           <drake:relaxation_time>{tau:.6g}</drake:relaxation_time>
@@ -123,13 +131,18 @@ _OBJECT = """<?xml version="1.0"?>
 """
 
 
-def finger_sdf(s: Scenario) -> str:
+# The disk's rigid cylinder: ~50 facets per circle (2.5 mm edges on r = 20 mm).
+OBJECT_RESOLUTION_HINT = 0.0025
+TIP_MESH = "tip.vtk"  # the finger SDF's tip mesh, next to the SDF file
+
+
+def finger_sdf(s: Scenario, tip_uri: str = TIP_MESH) -> str:
     f, t = s.fingers, s.tips
     links, joints, y0 = [], [], 0.0
     for j, (m, L, I) in enumerate(zip(f.masses, f.lengths, f.inertias), start=1):
         tip = "" if j < 3 else _TIP.format(L=L, r=t.radius, E=t.hydroelastic_modulus,
                                            hint=t.resolution_hint, tau=t.relaxation_time,
-                                           mu=t.friction)
+                                           mu=t.friction, tip_uri=tip_uri)
         links.append(_LINK.format(j=j, y0=y0, half=L / 2, L=L, m=m, I=I, tip=tip))
         joints.append(_JOINT.format(j=j, parent="base" if j == 1 else f"link{j - 1}"))
         y0 += L
@@ -177,9 +190,10 @@ def object_sdf(s: Scenario, mesh_uri: str | None = None) -> tuple[str, str | Non
         obj = object_mesh_obj(profile, o.thickness)
         geometry = (f"<geometry><mesh><uri>{mesh_uri}</uri><drake:declare_convex/></mesh>"
                     "</geometry>")
-    # Rigid geometry: the hint sets the cylinder's tessellation; relaxation time as the tip's.
+    # Rigid geometry: the hint sets the cylinder's tessellation (fixed, not the tip's mesh
+    # edge); relaxation time as the tip's.
     sdf = _OBJECT.format(shape=o.shape, thick=o.thickness, m=o.mass, Iz=Iz, Ixx=Ixx, Iyy=Iyy,
-                         geometry=geometry, hint=t.resolution_hint, tau=t.relaxation_time,
+                         geometry=geometry, hint=OBJECT_RESOLUTION_HINT, tau=t.relaxation_time,
                          mu=t.friction)
     return sdf, obj
 
@@ -199,12 +213,16 @@ def model_sources(s: Scenario) -> dict[str, str]:
     out = {}
     tmp = None
     text = finger_sdf(s)
+    tip = tip_mesh_vtk(s.tips.radius, s.tips.resolution_hint)
     shipped = MODELS_DIR / "fingers" / "finger.sdf"
-    if shipped.is_file() and shipped.read_text() == text:
+    shipped_tip = MODELS_DIR / "fingers" / TIP_MESH
+    if (shipped.is_file() and shipped.read_text() == text and shipped_tip.is_file()
+            and shipped_tip.read_text() == tip):
         out["finger"] = f"package://{PACKAGE}/fingers/finger.sdf"
     else:
         tmp = Path(tempfile.mkdtemp(prefix="drake_pinch_models_"))
         (tmp / "finger.sdf").write_text(text)
+        (tmp / TIP_MESH).write_text(tip)
         out["finger"] = str(tmp / "finger.sdf")
     sdf_file, obj_file = preset_object_files(s.object.shape)
     sdf, obj = object_sdf(s, mesh_uri=f"{s.object.shape}.obj")
@@ -232,6 +250,7 @@ def write_shipped_models() -> list[Path]:
     p.parent.mkdir(parents=True, exist_ok=True)
     p.write_text(finger_sdf(s))
     written.append(p)
+    written.append(write_tip_mesh(p.parent / TIP_MESH, s.tips.radius, s.tips.resolution_hint))
     for shape in ("parallel", "trapezoid", "halfdisk", "disk"):
         s.object = ObjectSpec(shape=shape)
         sdf, obj = object_sdf(s, mesh_uri=f"{shape}.obj")
@@ -245,4 +264,125 @@ def write_shipped_models() -> list[Path]:
     return written
 
 
-__all__ = ["finger_sdf", "object_sdf", "model_sources", "write_shipped_models"]
+# ---------------------------------------------------------------------------------------------
+# The tip's tetrahedral mesh (compliant hydroelastic, loaded from a .vtk file)
+
+def _octant_faces(hemisphere: bool):
+    X, Y, Z = np.eye(3)
+    up = [(X, Y, Z), (Y, -X, Z), (-X, -Y, Z), (-Y, X, Z)]
+    down = [(X, -Z, Y), (Y, -Z, -X), (-X, -Z, -Y), (-Y, -Z, X)]
+    return up if hemisphere else up + down
+
+
+def _sphere_surface(n: int, hemisphere: bool) -> tuple[np.ndarray, list[tuple[int, int, int]]]:
+    """Unit-sphere triangulation: each octant face of an octahedron split into n x n triangles
+    and projected radially (for n = 2^k the same vertices as Drake's own sphere mesh)."""
+    verts: list[np.ndarray] = []
+    index: dict[tuple, int] = {}
+    tris = []
+
+    def vid(p):
+        p = p / np.linalg.norm(p)
+        key = tuple(np.round(p, 12) + 0.0)
+        if key not in index:
+            index[key] = len(verts)
+            verts.append(p)
+        return index[key]
+
+    for A, B, C in _octant_faces(hemisphere):
+        g = {(i, j): vid((n - i - j) * A + i * B + j * C)
+             for i in range(n + 1) for j in range(n + 1 - i)}
+        for i in range(n):
+            for j in range(n - i):
+                tris.append((g[i, j], g[i + 1, j], g[i, j + 1]))
+                if i + j < n - 1:
+                    tris.append((g[i + 1, j], g[i + 1, j + 1], g[i, j + 1]))
+    return np.array(verts), tris
+
+
+def tip_mesh_divisions(radius: float, hint: float) -> int:
+    """Triangles per octant edge n, so that the mean surface edge is at most ~`hint`: the mean
+    edge of the projected grid is 1.2 (πr/2)/n (n = 8 at r/4, as Drake's own sphere mesh)."""
+    return max(2, int(np.ceil(1.2 * (np.pi / 2) * radius / hint - 1e-9)))
+
+
+def tip_mesh_vtk(radius: float, hint: float, axis=None, cut: float = 0.1) -> str:
+    """Legacy-VTK tetrahedral mesh of a compliant tip of radius `radius` (m), mesh edge ~`hint`.
+
+    Built as Drake builds a compliant sphere: one interior vertex at the centre and one
+    tetrahedron from it to each surface triangle, so the pressure field Drake derives for a
+    mesh (hydroelastic modulus × distance to the boundary / its maximum, the maximum being at
+    the single interior vertex) is E (1 - |x|/R) scaled to the facets, as for Drake's sphere.
+    Unlike Drake's sphere (inscribed facets, which make the force ~8 % weak at a hint of R/4),
+    the surface vertices are pushed out so the mesh has the sphere's volume: the force law
+    F = πE d²(1 - 2d/3R) then holds within a few per cent with fewer triangles.
+
+    axis: None for a full sphere; a 3-vector for a hemisphere facing `axis` (a spherical
+        segment cut `cut`·R behind the centre, so the centre is interior). Contacts must stay
+        within ~90° - (patch half-angle) of the axis.
+    """
+    n = tip_mesh_divisions(radius, hint)
+    hemisphere = axis is not None
+    V, tris = _sphere_surface(n, hemisphere)
+    full_V, full_T = _sphere_surface(n, False)
+    A, B, C = (full_V[[t[k] for t in full_T]] for k in range(3))
+    volume = np.einsum("ij,ij->i", A, np.cross(B, C)).sum() / 6
+    R = radius * (4 / 3 * np.pi / volume) ** (1 / 3)  # equal-volume radius of the facets
+    P = list(V * R)
+    if hemisphere:
+        eq = sorted((i for i in range(len(V)) if abs(V[i, 2]) < 1e-9),
+                    key=lambda i: np.arctan2(V[i, 1], V[i, 0]))
+        h = cut * radius
+        rb = np.sqrt(R * R - h * h)
+        ring = []
+        for i in eq:
+            a = np.arctan2(V[i, 1], V[i, 0])
+            P.append(np.array([rb * np.cos(a), rb * np.sin(a), -h]))
+            ring.append(len(P) - 1)
+        P.append(np.array([0.0, 0.0, -h]))
+        m = len(eq)
+        for k in range(m):
+            a, b, a2, b2 = eq[k], eq[(k + 1) % m], ring[k], ring[(k + 1) % m]
+            tris += [(a, a2, b2), (a, b2, b), (len(P) - 1, b2, a2)]
+    P.append(np.zeros(3))
+    P = np.array(P)
+    c = len(P) - 1
+    tets = []
+    for a, b, d in tris:
+        if np.dot(np.cross(P[a] - P[c], P[b] - P[c]), P[d] - P[c]) < 0:
+            a, b = b, a
+        tets.append((c, a, b, d))
+    if hemisphere:
+        P = P @ _rotation_z_to(np.asarray(axis, dtype=float)).T
+    lines = ["# vtk DataFile Version 3.0",
+             f"drake_pinch tip: radius {radius:.6g} m, hint {hint:.6g} m, "
+             f"{'hemisphere' if hemisphere else 'sphere'}, {len(tets)} tetrahedra",
+             "ASCII", "DATASET UNSTRUCTURED_GRID", f"POINTS {len(P)} double"]
+    lines += [f"{x:.12g} {y:.12g} {z:.12g}" for x, y, z in P + 0.0]
+    lines.append(f"CELLS {len(tets)} {5 * len(tets)}")
+    lines += [f"4 {a} {b} {c_} {d}" for a, b, c_, d in tets]
+    lines.append(f"CELL_TYPES {len(tets)}")
+    lines += ["10"] * len(tets)
+    return "\n".join(lines) + "\n"
+
+
+def _rotation_z_to(axis: np.ndarray) -> np.ndarray:
+    u = axis / np.linalg.norm(axis)
+    z = np.array([0.0, 0.0, 1.0])
+    v, c = np.cross(z, u), float(z @ u)
+    s = np.linalg.norm(v)
+    if s < 1e-12:
+        return np.eye(3) if c > 0 else np.diag([1.0, -1.0, -1.0])
+    K = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+    return np.eye(3) + K + K @ K * ((1 - c) / s**2)
+
+
+def write_tip_mesh(path, radius: float, hint: float, axis=None) -> Path:
+    """Writes tip_mesh_vtk(...) to `path` and returns it (for SDFormat `<mesh><uri>`)."""
+    path = Path(path)
+    path.write_text(tip_mesh_vtk(radius, hint, axis))
+    return path
+
+
+__all__ = ["finger_sdf", "object_sdf", "model_sources", "tip_mesh_vtk", "write_tip_mesh",
+           "write_shipped_models"]

@@ -95,3 +95,72 @@ def test_profile_signed_distance_against_brute_force():
             assert np.linalg.norm(p - q.point) == pytest.approx(abs(q.distance), abs=1e-12)
             if q.distance > 0:  # outside: p lies along the outward normal from its nearest point
                 np.testing.assert_allclose(q.point + q.distance * q.normal, p, atol=1e-12)
+
+
+def test_scalar_profile_query_matches_profile_query():
+    """The contact reporter's float-arithmetic query gives Profile.query's distance and normal."""
+    from drake_pinch.backends.hydroelastic import ScalarProfileQuery
+
+    rng = np.random.default_rng(5)
+    for pr in (profiles.trapezoid(0.02, 0.05, 15, 10), profiles.half_disk(0.02),
+               profiles.rectangle(0.02, 0.04), profiles.disk(0.02)):
+        fast = ScalarProfileQuery(pr)
+        for p in rng.uniform(-0.04, 0.04, (1000, 2)):
+            q = pr.query(p)
+            d, nx, ny = fast(p[0], p[1])
+            assert d == pytest.approx(q.distance, abs=1e-14)
+            np.testing.assert_allclose([nx, ny], q.normal, atol=1e-14)
+
+
+@pytest.mark.parametrize("axis", [None, (0.0, 1.0, 0.0)])
+def test_tip_mesh_follows_the_force_law(axis, tmp_path):
+    """The generated tip mesh (sphere, and hemisphere facing the face) pressed by d into a
+    rigid face gives F = πE d²(1 - 2d/3R) within 13 % (mean within 4 %), over depths 1-3 mm
+    and contact points on facet vertices, edges and centres: no worse than Drake's own sphere
+    mesh at the former 2.5 mm hint, which was 5-15 % under the law (mean -8 %)."""
+    from pydrake.geometry import HydroelasticContactRepresentation
+    from pydrake.math import RigidTransform, RotationMatrix
+    from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+    from pydrake.systems.framework import DiagramBuilder
+
+    from drake_pinch.models import write_tip_mesh
+
+    R, E, hint = 0.01, 2.5e5, Scenario().tips.resolution_hint
+    mesh = write_tip_mesh(tmp_path / "tip.vtk", R, hint, axis)
+    sdf = f"""<?xml version="1.0"?><sdf version="1.9"><model name="m">
+      <link name="tip"><collision name="c"><geometry><mesh><uri>{mesh.as_uri()}</uri></mesh>
+      </geometry><drake:proximity_properties><drake:compliant_hydroelastic/>
+      <drake:hydroelastic_modulus>{E}</drake:hydroelastic_modulus>
+      </drake:proximity_properties></collision></link>
+      <link name="face"><collision name="c"><geometry><box><size>0.02 0.04 0.02</size></box>
+      </geometry><drake:proximity_properties><drake:rigid_hydroelastic/>
+      </drake:proximity_properties></collision></link>
+      <joint name="w" type="fixed"><parent>world</parent><child>face</child></joint>
+    </model></sdf>"""
+    builder = DiagramBuilder()
+    plant, sg = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3,
+                                                       contact_model="hydroelastic"), builder)
+    Parser(plant).AddModelsFromString(sdf, "sdf")
+    plant.Finalize()
+    diagram = builder.Build()
+    ctx = diagram.CreateDefaultContext()
+    plant_ctx = plant.GetMyMutableContextFromRoot(ctx)
+    errors = []
+    for tilt in (-0.6, -0.3, 0.0, 0.2, 0.5):
+        for d in (0.001, 0.002, 0.003):
+            for y in (0.0, 0.0007, 0.0013):
+                # The face is x = +0.01; the tip's +y (the hemisphere's axis) points at it.
+                X = RigidTransform(RotationMatrix.MakeZRotation(np.pi / 2 + tilt),
+                                   [0.01 + R - d, y, 0.0])
+                plant.SetFreeBodyPose(plant_ctx, plant.GetBodyByName("tip"), X)
+                query = sg.get_query_output_port().Eval(sg.GetMyContextFromRoot(ctx))
+                F = np.zeros(3)
+                for s in query.ComputeContactSurfaces(HydroelasticContactRepresentation.kPolygon):
+                    e = s.poly_e_MN()
+                    for f in range(s.num_faces()):
+                        F += s.area(f) * e.EvaluateCartesian(f, s.centroid(f)) * s.face_normal(f)
+                law = np.pi * E * d**2 * (1 - 2 * d / (3 * R))
+                errors.append(np.linalg.norm(F) / law - 1)
+    # Measured at the default 4 mm: -1 % .. +11 %, mean +2 %.
+    assert np.max(np.abs(errors)) < 0.13
+    assert abs(np.mean(errors)) < 0.04
