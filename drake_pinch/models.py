@@ -71,18 +71,19 @@ _TIP = """
       </visual>
       <collision name="tip">
         <pose>0 {L:.6g} 0 0 0 0</pose>     <!-- tip centre at the end of link 3 -->
-        <!-- A sphere of radius {r:.6g} m as a tetrahedral mesh (drake_pinch.models.tip_mesh_vtk).
-             Drake's own sphere mesh has inscribed facets (5-15 % under F = pi E d^2 (1 - 2d/3R)
-             at a 2.5 mm hint); this one has the sphere's volume: at 4 mm within -2..+12 % of
-             the law (mean +1 %) with 40 % of the contact polygons. -->
+        <!-- A sphere of radius {r:.6g} m as a tetrahedral mesh (drake_pinch.models.tip_mesh_vtk,
+             planar rings about z): fine along the rolling direction, coarse across it, with
+             the sphere's volume. Drake's own sphere mesh (inscribed facets) is 5-15 % under
+             F = pi E d^2 (1 - 2d/3R) at a 2.5 mm hint; this one is within ~3 % with ~30 %
+             fewer contact polygons per step. -->
         <geometry><mesh><uri>{tip_uri}</uri></mesh></geometry>
         <drake:proximity_properties>
           <drake:compliant_hydroelastic/>
           <!-- E = {E:.6g} Pa. The paper's k = 5e4 N/m^2 would mean E = k/pi = 1.6e4 Pa, which
                saturates at ~1.7 N; 2.5e5 Pa (soft silicone) deforms ~2.5 mm at 4 N. -->
           <drake:hydroelastic_modulus>{E:.6g}</drake:hydroelastic_modulus>
-          <!-- The mesh was made for a resolution hint of {hint:.6g} m (Drake ignores the hint
-               for a mesh file; it is kept here as the record). -->
+          <!-- The mesh was made for a hint (edge along the rolling direction) of {hint:.6g} m;
+               Drake ignores the hint for a mesh file, it is kept here as the record. -->
           <drake:mesh_resolution_hint>{hint:.6g}</drake:mesh_resolution_hint>
           <!-- SAP ignores Hunt-Crossley; ~5e-4 s per geometry matches xi = 3 N s/m at 4 N. -->
           <drake:relaxation_time>{tau:.6g}</drake:relaxation_time>
@@ -213,7 +214,7 @@ def model_sources(s: Scenario) -> dict[str, str]:
     out = {}
     tmp = None
     text = finger_sdf(s)
-    tip = tip_mesh_vtk(s.tips.radius, s.tips.resolution_hint)
+    tip = tip_mesh_vtk(s.tips.radius, s.tips.resolution_hint, planar=True)
     shipped = MODELS_DIR / "fingers" / "finger.sdf"
     shipped_tip = MODELS_DIR / "fingers" / TIP_MESH
     if (shipped.is_file() and shipped.read_text() == text and shipped_tip.is_file()
@@ -250,7 +251,8 @@ def write_shipped_models() -> list[Path]:
     p.parent.mkdir(parents=True, exist_ok=True)
     p.write_text(finger_sdf(s))
     written.append(p)
-    written.append(write_tip_mesh(p.parent / TIP_MESH, s.tips.radius, s.tips.resolution_hint))
+    written.append(write_tip_mesh(p.parent / TIP_MESH, s.tips.radius, s.tips.resolution_hint,
+                                  planar=True))
     for shape in ("parallel", "trapezoid", "halfdisk", "disk"):
         s.object = ObjectSpec(shape=shape)
         sdf, obj = object_sdf(s, mesh_uri=f"{shape}.obj")
@@ -306,7 +308,29 @@ def tip_mesh_divisions(radius: float, hint: float) -> int:
     return max(2, int(np.ceil(1.2 * (np.pi / 2) * radius / hint - 1e-9)))
 
 
-def tip_mesh_vtk(radius: float, hint: float, axis=None, cut: float = 0.1) -> str:
+def _ring_surface(n_lon: int, n_lat: int) -> tuple[np.ndarray, list[tuple[int, int, int]]]:
+    """Unit-sphere triangulation by n_lat bands of latitude about z and n_lon longitudes
+    (alternate rings offset by half a step); n_lat odd puts the equator inside a band."""
+    verts = [np.array([0.0, 0.0, -1.0])]
+    rings = []
+    for k in range(1, n_lat):
+        lat = -np.pi / 2 + k * np.pi / n_lat
+        a = 2 * np.pi * (np.arange(n_lon) + 0.5 * (k % 2)) / n_lon
+        rings.append(list(range(len(verts), len(verts) + n_lon)))
+        verts += list(np.stack([np.cos(lat) * np.cos(a), np.cos(lat) * np.sin(a),
+                                np.full(n_lon, np.sin(lat))], 1))
+    verts.append(np.array([0.0, 0.0, 1.0]))
+    tris = [(0, rings[0][(j + 1) % n_lon], rings[0][j]) for j in range(n_lon)]
+    for r0, r1 in zip(rings[:-1], rings[1:]):
+        for j in range(n_lon):
+            a, b, c, d = r0[j], r0[(j + 1) % n_lon], r1[j], r1[(j + 1) % n_lon]
+            tris += [(a, b, d), (a, d, c)]
+    tris += [(len(verts) - 1, rings[-1][j], rings[-1][(j + 1) % n_lon]) for j in range(n_lon)]
+    return np.array(verts), tris
+
+
+def tip_mesh_vtk(radius: float, hint: float, axis=None, cut: float = 0.1,
+                 planar: bool = False) -> str:
     """Legacy-VTK tetrahedral mesh of a compliant tip of radius `radius` (m), mesh edge ~`hint`.
 
     Built as Drake builds a compliant sphere: one interior vertex at the centre and one
@@ -319,12 +343,29 @@ def tip_mesh_vtk(radius: float, hint: float, axis=None, cut: float = 0.1) -> str
 
     axis: None for a full sphere; a 3-vector for a hemisphere facing `axis` (a spherical
         segment cut `cut`·R behind the centre, so the centre is interior). Contacts must stay
-        within ~90° - (patch half-angle) of the axis.
+        within ~90° - (patch half-angle) of the axis. (Measured: no faster than the sphere,
+        the contact patch has the same polygons.)
+    planar: a tip that only rolls about its z axis with the contact centred on z = 0 (the
+        planar fingers): rings of latitude about z, `hint` the edge along the rolling
+        direction (2πr/hint longitudes) and bands of ~3.5 hint across it (an odd number, so the
+        equator lies inside a band). The mesh is the same for every rolling angle up to one
+        longitude step, so the coarse bands bias the force by a near constant (-1.5..+3 % at
+        2 mm) instead of making it ripple as the tip rolls; an octahedral mesh with as few
+        contact polygons ripples by 12 % and moved the equilibria by up to 0.5°.
     """
-    n = tip_mesh_divisions(radius, hint)
     hemisphere = axis is not None
-    V, tris = _sphere_surface(n, hemisphere)
-    full_V, full_T = _sphere_surface(n, False)
+    if planar:
+        if hemisphere:
+            raise ValueError("a planar tip mesh is a full sphere (axis must be None)")
+        n_lon = max(8, int(np.ceil(2 * np.pi * radius / hint - 1e-9)))
+        n_lat = max(3, int(np.ceil(np.pi * radius / (3.5 * hint) - 1e-9)))
+        n_lat += 1 - n_lat % 2
+        V, tris = _ring_surface(n_lon, n_lat)
+        full_V, full_T = V, tris
+    else:
+        n = tip_mesh_divisions(radius, hint)
+        V, tris = _sphere_surface(n, hemisphere)
+        full_V, full_T = _sphere_surface(n, False)
     A, B, C = (full_V[[t[k] for t in full_T]] for k in range(3))
     volume = np.einsum("ij,ij->i", A, np.cross(B, C)).sum() / 6
     R = radius * (4 / 3 * np.pi / volume) ** (1 / 3)  # equal-volume radius of the facets
@@ -356,7 +397,8 @@ def tip_mesh_vtk(radius: float, hint: float, axis=None, cut: float = 0.1) -> str
         P = P @ _rotation_z_to(np.asarray(axis, dtype=float)).T
     lines = ["# vtk DataFile Version 3.0",
              f"drake_pinch tip: radius {radius:.6g} m, hint {hint:.6g} m, "
-             f"{'hemisphere' if hemisphere else 'sphere'}, {len(tets)} tetrahedra",
+             f"{'hemisphere' if hemisphere else 'sphere'}{', planar rings' if planar else ''}, "
+             f"{len(tets)} tetrahedra",
              "ASCII", "DATASET UNSTRUCTURED_GRID", f"POINTS {len(P)} double"]
     lines += [f"{x:.12g} {y:.12g} {z:.12g}" for x, y, z in P + 0.0]
     lines.append(f"CELLS {len(tets)} {5 * len(tets)}")
@@ -377,10 +419,10 @@ def _rotation_z_to(axis: np.ndarray) -> np.ndarray:
     return np.eye(3) + K + K @ K * ((1 - c) / s**2)
 
 
-def write_tip_mesh(path, radius: float, hint: float, axis=None) -> Path:
+def write_tip_mesh(path, radius: float, hint: float, axis=None, planar: bool = False) -> Path:
     """Writes tip_mesh_vtk(...) to `path` and returns it (for SDFormat `<mesh><uri>`)."""
     path = Path(path)
-    path.write_text(tip_mesh_vtk(radius, hint, axis))
+    path.write_text(tip_mesh_vtk(radius, hint, axis, planar=planar))
     return path
 
 

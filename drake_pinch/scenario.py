@@ -41,9 +41,9 @@ class Tips:
     radius: float = 0.01  # r, m
     # Hydroelastic backend. E = k/π would be the paper's k, but saturates at ~1.7 N (DESIGN.md §3).
     hydroelastic_modulus: float = 2.5e5  # Pa
-    # m, tip mesh edge (models.tip_mesh_vtk): 4 mm keeps the force within ~12 % of the law and
-    # the flat-face equilibria within tolerance at 1.7x the speed of 2.5 mm (docs/results.md)
-    resolution_hint: float = 0.004
+    # m, the tip mesh's edge along the rolling direction (models.tip_mesh_vtk, planar rings):
+    # 2 mm holds the law to ~3 % with ~30 % fewer contact polygons than Drake's sphere at 2.5 mm
+    resolution_hint: float = 0.002
     relaxation_time: float = 5e-4  # s per geometry; SAP's 0.1 s default over-damps rolling
     friction: float = 1.0  # μ, static = dynamic
     # Rolling backend, eq. (7): f = k Δx² + ξ Δẋ.

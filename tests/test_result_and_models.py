@@ -112,12 +112,13 @@ def test_scalar_profile_query_matches_profile_query():
             np.testing.assert_allclose([nx, ny], q.normal, atol=1e-14)
 
 
-@pytest.mark.parametrize("axis", [None, (0.0, 1.0, 0.0)])
-def test_tip_mesh_follows_the_force_law(axis, tmp_path):
-    """The generated tip mesh (sphere, and hemisphere facing the face) pressed by d into a
-    rigid face gives F = πE d²(1 - 2d/3R) within 13 % (mean within 4 %), over depths 1-3 mm
-    and contact points on facet vertices, edges and centres: no worse than Drake's own sphere
-    mesh at the former 2.5 mm hint, which was 5-15 % under the law (mean -8 %)."""
+@pytest.mark.parametrize("axis, planar", [(None, True), ((0.0, 1.0, 0.0), False)])
+def test_tip_mesh_follows_the_force_law(axis, planar, tmp_path):
+    """The generated tip meshes (the fingers' planar-ring sphere, and the octahedral hemisphere
+    facing the face) pressed by d into a rigid face give F = πE d²(1 - 2d/3R) within 6 %, mean
+    within 3 %, over depths 1-3 mm, rolling angles about z and contact heights that put the
+    contact on facet vertices, edges and centres (measured: -1.5..+3 % for the rings). Drake's
+    own sphere mesh, which the tips used before, is 5-15 % under the law at a 2.5 mm hint."""
     from pydrake.geometry import HydroelasticContactRepresentation
     from pydrake.math import RigidTransform, RotationMatrix
     from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
@@ -126,7 +127,7 @@ def test_tip_mesh_follows_the_force_law(axis, tmp_path):
     from drake_pinch.models import write_tip_mesh
 
     R, E, hint = 0.01, 2.5e5, Scenario().tips.resolution_hint
-    mesh = write_tip_mesh(tmp_path / "tip.vtk", R, hint, axis)
+    mesh = write_tip_mesh(tmp_path / "tip.vtk", R, hint, axis, planar=planar)
     sdf = f"""<?xml version="1.0"?><sdf version="1.9"><model name="m">
       <link name="tip"><collision name="c"><geometry><mesh><uri>{mesh.as_uri()}</uri></mesh>
       </geometry><drake:proximity_properties><drake:compliant_hydroelastic/>
@@ -146,7 +147,7 @@ def test_tip_mesh_follows_the_force_law(axis, tmp_path):
     ctx = diagram.CreateDefaultContext()
     plant_ctx = plant.GetMyMutableContextFromRoot(ctx)
     errors = []
-    for tilt in (-0.6, -0.3, 0.0, 0.2, 0.5):
+    for tilt in (-0.6, -0.3, -0.05, 0.0, 0.1, 0.2, 0.5):
         for d in (0.001, 0.002, 0.003):
             for y in (0.0, 0.0007, 0.0013):
                 # The face is x = +0.01; the tip's +y (the hemisphere's axis) points at it.
@@ -161,6 +162,5 @@ def test_tip_mesh_follows_the_force_law(axis, tmp_path):
                         F += s.area(f) * e.EvaluateCartesian(f, s.centroid(f)) * s.face_normal(f)
                 law = np.pi * E * d**2 * (1 - 2 * d / (3 * R))
                 errors.append(np.linalg.norm(F) / law - 1)
-    # Measured at the default 4 mm: -1 % .. +11 %, mean +2 %.
-    assert np.max(np.abs(errors)) < 0.13
-    assert abs(np.mean(errors)) < 0.04
+    assert np.max(np.abs(errors)) < 0.06
+    assert abs(np.mean(errors)) < 0.03
