@@ -49,7 +49,9 @@ class Tips:
     radius: float = 0.01  # r, m
     # Hydroelastic backend. E = k/π would be the paper's k, but saturates at ~1.7 N (DESIGN.md §3).
     hydroelastic_modulus: float = 2.5e5  # Pa
-    resolution_hint: float = 0.0025  # m; R/4 keeps the force within ~6 % of the law
+    # m, the tip mesh's edge along the rolling direction (models.tip_mesh_vtk, planar rings):
+    # 2 mm holds the law to ~3 % with ~30 % fewer contact polygons than Drake's sphere at 2.5 mm
+    resolution_hint: float = 0.002
     relaxation_time: float = 5e-4  # s per geometry; SAP's 0.1 s default over-damps rolling
     friction: float = 1.0  # μ, static = dynamic
     # Rolling backend, eq. (7): f = k Δx² + ξ Δẋ.

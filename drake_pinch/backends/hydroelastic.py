@@ -10,6 +10,8 @@ with kp = 0, kd = k_v and a zero desired velocity, so SAP applies -k_v q̇ at th
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from pydrake.geometry import HydroelasticContactRepresentation
 from pydrake.multibody.plant import AddMultibodyPlant, ContactResults
@@ -20,10 +22,6 @@ from pydrake.systems.primitives import ConstantVectorSource
 from ..profiles import profile_for
 from . import CONTACT_SIZE, Backend, PlantPorts
 from .drawing import load_pinch_models
-
-
-def _rot90(v: np.ndarray) -> np.ndarray:
-    return np.array([-v[1], v[0]])
 
 
 class StateSplitter(LeafSystem):
@@ -67,48 +65,69 @@ class ContactReporter(LeafSystem):
         self._obj = object_geometry
         self._tip_bodies = list(tip_bodies)
         self._object_body = object_body
-        self._profile = profile
+        self._query = profile.fast()  # the plain-float Profile.query (profiles.py)
+        self._tip_index = [int(b.index()) for b in tip_bodies]
+        self._object_index = int(object_body.index())
         self._r = radius
-        self._p_LT = np.array([0.0, tip_offset, 0.0])
+        self._offset = tip_offset
         self._results = self.DeclareAbstractInputPort(
             "contact_results", plant.get_contact_results_output_port().Allocate())
         self._poses = self.DeclareAbstractInputPort(
             "body_poses", plant.get_body_poses_output_port().Allocate())
         self.DeclareVectorOutputPort("contacts", 2 * CONTACT_SIZE, self._calc)
+        # Δx_i alone (no ContactResults): what a per-step grasp-loss check needs, ~10 µs.
+        self.DeclareVectorOutputPort("gaps", 2, self._calc_gaps,
+                                     prerequisites_of_calc={self._poses.ticket()})
 
-    def _calc(self, context, output):
-        results: ContactResults = self._results.Eval(context)
+    def _geometry(self, context):
+        """Per tip (n_x, n_y, Δx) in the world, from the body poses and the exact profile."""
         poses = self._poses.Eval(context)
-        X_WO = poses[int(self._object_body.index())]
-        R_WO = X_WO.rotation().matrix()[:2, :2]
-        X_OW = X_WO.inverse()
-        out = np.zeros(2 * CONTACT_SIZE)
-        normals = []
-        for i, body in enumerate(self._tip_bodies):
-            p_WT = poses[int(body.index())].multiply(self._p_LT)
-            q = self._profile.query(X_OW.multiply(p_WT)[:2])
+        X_WO = poses[self._object_index]
+        o, R_WO = X_WO.translation(), X_WO.rotation().matrix()
+        c, s = R_WO[0, 0], R_WO[1, 0]  # the object turns about z only (PlanarJoint)
+        out = []
+        for index in self._tip_index:
+            X_WT = poses[index]
+            t, R = X_WT.translation(), X_WT.rotation().matrix()
+            # Tip centre p_LT = (0, offset, 0) in link 3, then into the object frame.
+            px = t[0] + R[0, 1] * self._offset - o[0]
+            py = t[1] + R[1, 1] * self._offset - o[1]
+            q = self._query.query(c * px + s * py, -s * px + c * py)
+            d, nx, ny = q.d, q.nx, q.ny
             # Sphere on a convex body: the normal runs through the tip centre and the nearest
             # boundary point; inward = minus the profile's outward normal.
-            n = -(R_WO @ q.normal)
-            normals.append(n)
-            out[i * CONTACT_SIZE: (i + 1) * CONTACT_SIZE] = [0, 0, np.nan, np.nan, n[0], n[1],
-                                                             self._r - q.distance]
+            out.append((-(c * nx - s * ny), -(s * nx + c * ny), self._r - d))
+        return out
+
+    def _calc_gaps(self, context, output):
+        output.SetFromVector([g[2] for g in self._geometry(context)])
+
+    def _calc(self, context, output):
+        geometry = self._geometry(context)
+        out = []
+        for nx, ny, dx in geometry:
+            out += [0.0, 0.0, math.nan, math.nan, nx, ny, dx]
+        results: ContactResults = self._results.Eval(context)
         for k in range(results.num_hydroelastic_contacts()):
             info = results.hydroelastic_contact_info(k)
             surface = info.contact_surface()
-            ids = (surface.id_M(), surface.id_N())
-            if self._obj not in ids:
+            id_M, id_N = surface.id_M(), surface.id_N()
+            if id_M == self._obj:  # F_Ac_W acts on M's body
+                other, sign = id_N, 1.0
+            elif id_N == self._obj:
+                other, sign = id_M, -1.0
+            else:
                 continue
-            other = ids[1] if ids[0] == self._obj else ids[0]
             if other not in self._tips:
                 continue
             i = self._tips.index(other)
             F = info.F_Ac_W().translational()
-            F_obj = F if surface.id_M() == self._obj else -F  # F_Ac_W acts on M's body
-            n = normals[i]
+            fx, fy = sign * F[0], sign * F[1]
+            nx, ny = geometry[i][:2]
             c = surface.centroid()
             base = i * CONTACT_SIZE
-            out[base: base + 4] = [F_obj[:2] @ n, F_obj[:2] @ _rot90(n), c[0], c[1]]
+            # f along n, λ along t = R(90°) n
+            out[base: base + 4] = [fx * nx + fy * ny, fy * nx - fx * ny, c[0], c[1]]
         output.SetFromVector(out)
 
 
@@ -163,7 +182,7 @@ class HydroelasticBackend(Backend):
             torque_input=plant.get_actuation_input_port(),
             finger_state=splitter.GetOutputPort("finger_state"),
             object_state=splitter.GetOutputPort("object_state"),
-            contacts=reporter.get_output_port(),
+            contacts=reporter.GetOutputPort("contacts"),
             scene_graph=scene_graph,
             plant=plant,
         )
