@@ -1,4 +1,4 @@
-"""The ``drake-pinch`` command line: run, list, summary, view (and, where built, reproduce)."""
+"""The ``drake-pinch`` command line: run, list, summary, view, reproduce, sweep."""
 
 from __future__ import annotations
 
@@ -137,6 +137,40 @@ def cmd_reproduce(args) -> int:
     return EXIT_OK
 
 
+def cmd_sweep(args) -> int:
+    import os
+
+    from .sweep import EngineError, SpecError, load_spec, study_spec, sweep
+
+    if bool(args.spec) == bool(args.study):
+        return _fail("give a SPEC file or --study NAME (one of them)")
+    if args.jobs is not None and args.jobs < 1:
+        return _fail(f"--jobs must be >= 1, got {args.jobs}")
+    if args.scheduler and args.engine != "dask":
+        return _fail("--scheduler needs --engine dask")
+    try:
+        spec = study_spec(args.study) if args.study else load_spec(args.spec)
+    except SpecError as e:
+        return _fail(str(e))
+    out = Path(args.out) if args.out else Path("runs") / f"sweep-{spec.name}"
+    jobs = args.jobs or max(1, os.cpu_count() or 1)
+    try:
+        outcome = sweep(spec, out, engine=args.engine, jobs=jobs, scheduler=args.scheduler,
+                        resume=args.resume, keep_runs=args.keep_runs)
+    except (SpecError, EngineError) as e:
+        return _fail(str(e))
+    except OSError as e:
+        return _fail(f"--out '{out}' cannot be used as an output folder: {e}")
+    print(f"{outcome.ran} runs in {outcome.wall_s:.1f} s ({outcome.failed} not ok), "
+          f"{outcome.skipped} already done; table: {outcome.table}")
+    if spec.study:
+        from .studies import draw_study
+
+        for path in draw_study(spec.study, out):
+            print(f"wrote {path}")
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
@@ -191,6 +225,23 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--only", nargs="+", help="only the cases whose name contains one of these")
     rp.add_argument("--html", action="store_true", help="also write a Meshcat recording per case")
     rp.set_defaults(func=cmd_reproduce)
+
+    sw = sub.add_parser("sweep", parents=[common],
+                        help="run a scenario over axes of any field, into one table")
+    sw.add_argument("spec", nargs="?", help="a sweep SPEC (YAML); see drake_pinch/sweep.py")
+    sw.add_argument("--study", help="a study shipped with the package: roa, robustness, gains")
+    sw.add_argument("--engine", choices=("local", "dask"), default="local",
+                    help="local process pool (default) or Dask distributed")
+    sw.add_argument("--scheduler", metavar="ADDRESS",
+                    help="a running Dask scheduler (tcp://host:port); without it --engine dask "
+                         "starts a LocalCluster of --jobs workers")
+    sw.add_argument("--jobs", type=int, help="workers (default: all cores)")
+    sw.add_argument("--out", help="output folder (default runs/sweep-<name>)")
+    sw.add_argument("--resume", action="store_true",
+                    help="continue the table in --out: skip every run already in it")
+    sw.add_argument("--keep-runs", action="store_true",
+                    help="also save each run's result.npz + summary.json under OUT/runs/")
+    sw.set_defaults(func=cmd_sweep)
 
     ls = sub.add_parser("list", parents=[common],
                         help="list the preset scenarios")

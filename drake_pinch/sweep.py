@@ -1,0 +1,981 @@
+"""``drake-pinch sweep``: many runs of one base scenario over axes of any scenario field, on a
+local process pool or a Dask cluster, into one table (``results.csv``).
+
+A SPEC is a YAML file::
+
+    name: my-sweep                      # names the default output folder
+    description: what it asks           # optional
+    base: paper-parallel                # a preset, or a scenario file (relative to the SPEC)
+    set:                                # optional: fields every run shares
+      simulation.duration: 2.0
+    axes:                               # the runs are the product of these axes
+      - {path: controller.k_v, logspace: {start: 0.002, stop: 0.02, num: 4}}
+      - {path: tips.friction, values: [0.5, 1.0]}
+      - zip:                            # equal-length axes stepped together
+          - {path: "initial.contact_heights[0]", linspace: {start: 0.002, stop: 0.01, num: 5}}
+          - {path: "initial.contact_heights[1]", linspace: {start: -0.002, stop: -0.01, num: 5}}
+      - {path: object.mass, uniform: {low: 0.02, high: 0.08, num: 8, seed: 1}}
+      - {path: tips.friction, normal: {mean: 1.0, std: 0.1, num: 8, seed: 2}}
+      - latin_hypercube: {num: 16, seed: 3, ranges: {object.mass: [0.02, 0.08],
+                                                     tips.friction: [0.5, 1.5]}}
+      - {path: object.vertices, random_polygon: {num: 10, seed: 4, vertices: [5, 9],
+                                                 half_width: [0.008, 0.011],
+                                                 half_height: [0.012, 0.022]}}
+
+``logspace`` takes the end values themselves (numpy's geomspace). A path is dotted with list
+indices (``initial.contact_heights[0]``); see :func:`set_field`. Every generated scenario is
+validated before anything runs; a bad SPEC raises :class:`SpecError` naming the axis or field.
+
+Runs: each worker receives its scenario as YAML text (``yaml_dump_typed``) and builds its own
+diagram, so nothing of pydrake is pickled. A run's input hash is the SHA-256 of that text (plus
+its seed, for sampled axes). Rows are appended to ``results.csv`` as runs finish (one write,
+flush and fsync per row); ``resume`` skips every hash already in the table and drops a last line
+cut short by a kill. Runs that raise, diverge or lose the grasp are rows with their status and
+message; they never stop the sweep.
+"""
+
+from __future__ import annotations
+
+import copy
+import csv
+import dataclasses
+import hashlib
+import io
+import json
+import math
+import os
+import re
+import sys
+import time
+import types
+import typing
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .scenario import Scenario, ScenarioError, load_scenario, validate
+
+CLUSTER_HINT = "pip install 'drake_pinch[cluster]'"
+
+
+class SpecError(ValueError):
+    """A sweep SPEC that cannot run; the message names the axis or field and what is allowed."""
+
+
+class EngineError(RuntimeError):
+    """The engine cannot start: a missing extra or an unreachable scheduler."""
+
+
+# ----------------------------------------------------------------------------------------------
+# Setting a field by dotted path
+
+_TOKEN = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)((?:\[-?\d+\])*)$")
+
+
+def parse_path(path: str) -> list[str | int]:
+    """'initial.contact_heights[0]' -> ['initial', 'contact_heights', 0]."""
+    if not isinstance(path, str) or not path:
+        raise ScenarioError(f"a field path must be a non-empty string, got {path!r}")
+    out: list[str | int] = []
+    for part in path.split("."):
+        m = _TOKEN.match(part)
+        if not m:
+            raise ScenarioError(
+                f"'{path}' is not a field path: write names joined by '.' with optional list "
+                "indices, e.g. controller.gamma.gamma_deg or initial.contact_heights[0]")
+        out.append(m.group(1))
+        out += [int(i) for i in re.findall(r"\[(-?\d+)\]", m.group(2))]
+    return out
+
+
+def _type_name(tp) -> str:
+    if tp is float:
+        return "a number"
+    if tp is int:
+        return "an integer"
+    if tp is str:
+        return "a string"
+    if tp is bool:
+        return "true or false"
+    origin, args = typing.get_origin(tp), typing.get_args(tp)
+    if origin is list:
+        return f"a list of {_type_name(args[0]).removeprefix('a ').removeprefix('an ')}s"
+    if origin in (typing.Union, types.UnionType):
+        return " or ".join("null" if a is type(None) else _type_name(a) for a in args)
+    return getattr(tp, "__name__", str(tp))
+
+
+def _coerce(value, tp, where: str):
+    """`value` as type `tp` (float, int, str, bool, list[...], X | None), or ScenarioError."""
+
+    def bad():
+        return ScenarioError(f"{where} must be {_type_name(tp)}, got {value!r} "
+                             f"({type(value).__name__})")
+
+    origin, args = typing.get_origin(tp), typing.get_args(tp)
+    if origin in (typing.Union, types.UnionType):
+        if value is None and type(None) in args:
+            return None
+        for a in args:
+            if a is type(None):
+                continue
+            try:
+                return _coerce(value, a, where)
+            except ScenarioError:
+                pass
+        raise bad()
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.floating,
+                                                             np.integer)):
+            raise bad()
+        return float(value)
+    if tp is int:
+        if isinstance(value, bool):
+            raise bad()
+        if isinstance(value, (int, np.integer)):
+            return int(value)
+        if isinstance(value, (float, np.floating)) and float(value).is_integer():
+            return int(value)
+        raise bad()
+    if tp is str:
+        if not isinstance(value, str):
+            raise bad()
+        return value
+    if tp is bool:
+        if not isinstance(value, (bool, np.bool_)):
+            raise bad()
+        return bool(value)
+    if origin is list:
+        if isinstance(value, np.ndarray):
+            value = value.tolist()
+        if not isinstance(value, (list, tuple)):
+            raise bad()
+        return [_coerce(v, args[0], f"{where}[{k}]") for k, v in enumerate(value)]
+    raise ScenarioError(f"{where} cannot be set by a sweep (type {_type_name(tp)})")
+
+
+def _field_types(obj) -> dict:
+    hints = typing.get_type_hints(type(obj))
+    return {f.name: hints[f.name] for f in dataclasses.fields(obj)}
+
+
+def set_field(scenario: Scenario, path: str, value, check: bool = True) -> Scenario:
+    """Sets the scenario field at a dotted `path` (with list indices) to `value`, in place.
+
+    Works on the Scenario dataclasses generically: each name is an attribute of the dataclass
+    reached so far, each ``[i]`` an index into the list reached so far. Paths look like
+    ``controller.gamma.gamma_deg``, ``initial.contact_heights[0]``, ``object.vertices`` or
+    ``object.vertices[2][1]``. The value is converted to the field's declared type (an int where
+    a float is declared; a list of numbers for list fields) or refused.
+
+    Args:
+        scenario: the Scenario to change (changed in place).
+        path: the field's path.
+        value: the new value.
+        check: re-validate the whole scenario with ``scenario.validate`` afterwards (pass False
+            to set several fields that only make sense together, then validate once).
+    Returns:
+        The scenario.
+    Raises:
+        ScenarioError: an unknown name (the message names the path and lists the names allowed
+            where it failed), an index out of range, a value of the wrong type, or a scenario
+            that no longer validates.
+    """
+    tokens = parse_path(path)
+    obj, where, tp = scenario, "", Scenario
+    for k, tok in enumerate(tokens):
+        last = k == len(tokens) - 1
+        if isinstance(tok, str):
+            if not dataclasses.is_dataclass(obj):
+                raise ScenarioError(
+                    f"'{path}': '{where}' is {_type_name(tp)}, it has no field '{tok}'")
+            types_ = _field_types(obj)
+            if tok not in types_:
+                at = f"'{where}'" if where else "the top level"
+                raise ScenarioError(f"unknown field '{tok}' in '{path}'; allowed at {at}: "
+                                    f"{', '.join(types_)}")
+            tp = types_[tok]
+            where = f"{where}.{tok}" if where else tok
+            if last:
+                setattr(obj, tok, _coerce(value, tp, where))
+            else:
+                obj = getattr(obj, tok)
+        else:
+            if not isinstance(obj, list):
+                raise ScenarioError(f"'{path}': '{where}' is {_type_name(tp)}, not a list")
+            if not -len(obj) <= tok < len(obj):
+                raise ScenarioError(f"'{path}': index {tok} is out of range; '{where}' has "
+                                    f"{len(obj)} entries")
+            tp = typing.get_args(tp)[0] if typing.get_args(tp) else typing.Any
+            where = f"{where}[{tok}]"
+            if last:
+                obj[tok] = _coerce(value, tp, where)
+            else:
+                obj = obj[tok]
+    if check:
+        validate(scenario)
+    return scenario
+
+
+def get_field(scenario: Scenario, path: str):
+    obj = scenario
+    for tok in parse_path(path):
+        obj = getattr(obj, tok) if isinstance(tok, str) else obj[tok]
+    return obj
+
+
+# ----------------------------------------------------------------------------------------------
+# SPEC: axes and the runs they make
+
+SPEC_KEYS = ("name", "description", "base", "set", "axes", "study")
+GRID_KINDS = ("values", "linspace", "logspace")
+RANDOM_KINDS = ("uniform", "normal", "random_polygon")
+JOINT_KINDS = ("zip", "latin_hypercube")
+
+
+@dataclass
+class Point:
+    """One step of an axis: the fields it sets and the seed that drew them (if sampled)."""
+
+    values: dict
+    seeds: tuple = ()
+
+
+@dataclass
+class Run:
+    index: int
+    values: dict  # axis path -> value
+    scenario_yaml: str
+    seed: str  # "" or the seeds of the sampled axes, ';'-joined
+    hash: str
+
+
+@dataclass
+class Spec:
+    name: str
+    description: str
+    base: Scenario
+    fixed: dict
+    axes: list[list[Point]]
+    paths: list[str]  # one table column per path, in axis order
+    study: str | None = None
+    source: str = ""
+    runs: list[Run] = field(default_factory=list)
+    duplicates: int = 0
+
+
+def _mapping(v, where: str, keys: Iterable[str]) -> dict:
+    keys = tuple(keys)
+    if not isinstance(v, dict):
+        raise SpecError(f"{where} must be a mapping with {', '.join(keys)}; got {v!r}")
+    extra = [k for k in v if k not in keys]
+    missing = [k for k in keys if k not in v]
+    if extra:
+        raise SpecError(f"{where}: unknown key '{extra[0]}'; allowed: {', '.join(keys)}")
+    if missing:
+        raise SpecError(f"{where}: missing '{missing[0]}' (needs {', '.join(keys)})")
+    return v
+
+
+def _number(v, where: str) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise SpecError(f"{where} must be a finite number, got {v!r}")
+    return float(v)
+
+
+def _count(v, where: str) -> int:
+    if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+        raise SpecError(f"{where} must be a whole number >= 1 (an axis cannot be empty), "
+                        f"got {v!r}")
+    return v
+
+
+def _seed(v, where: str) -> int:
+    if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+        raise SpecError(f"{where} must be a whole number >= 0, got {v!r}")
+    return v
+
+
+def _pair(v, where: str, integer: bool = False) -> tuple:
+    if not (isinstance(v, list) and len(v) == 2):
+        raise SpecError(f"{where} must be [low, high], got {v!r}")
+    lo, hi = (_count(x, where) if integer else _number(x, where) for x in v)
+    if hi < lo:
+        raise SpecError(f"{where} must be [low, high] with low <= high, got {v!r}")
+    return lo, hi
+
+
+def random_convex_polygon(rng: np.random.Generator, n_vertices: tuple[int, int],
+                          half_width: tuple[float, float],
+                          half_height: tuple[float, float]) -> list[list[float]]:
+    """A convex polygon, counter-clockwise, centred on its vertex mean: `n` points on an
+    ellipse of random half-axes at jittered angles (points on an ellipse are in convex
+    position), so its x extent is about 2·half_width (the gap between the fingers) and its y
+    extent about 2·half_height (room for the contacts)."""
+    n = int(rng.integers(n_vertices[0], n_vertices[1] + 1))
+    a = rng.uniform(*half_width)
+    b = rng.uniform(*half_height)
+    base = np.arange(n) * 2 * np.pi / n + rng.uniform(0, 2 * np.pi)
+    ang = np.sort(base + rng.uniform(-0.3, 0.3, n) * np.pi / n)
+    P = np.stack([a * np.cos(ang), b * np.sin(ang)], axis=1)
+    P -= P.mean(axis=0)
+    return [[float(f"{x:.6g}"), float(f"{y:.6g}")] for x, y in P]
+
+
+def _axis_1d(ax: dict, where: str) -> tuple[str, list[Point]]:
+    """A single-path axis: {path: P, <kind>: ...}."""
+    kinds = [k for k in (*GRID_KINDS, *RANDOM_KINDS) if k in ax]
+    extra = [k for k in ax if k not in ("path", *GRID_KINDS, *RANDOM_KINDS)]
+    if extra:
+        raise SpecError(f"{where}: unknown key '{extra[0]}'; an axis has 'path' and one of "
+                        f"{', '.join((*GRID_KINDS, *RANDOM_KINDS))} (or is a "
+                        f"{' or '.join(JOINT_KINDS)} mapping)")
+    if "path" not in ax:
+        raise SpecError(f"{where}: missing 'path' (the scenario field it varies)")
+    if len(kinds) != 1:
+        raise SpecError(f"{where} ('{ax['path']}') needs exactly one of "
+                        f"{', '.join((*GRID_KINDS, *RANDOM_KINDS))}")
+    path, kind, arg = ax["path"], kinds[0], ax[kinds[0]]
+    where = f"{where} ('{path}')"
+    try:
+        parse_path(path)
+    except ScenarioError as e:
+        raise SpecError(f"{where}: {e}") from None
+    seeds: tuple = ()
+    if kind == "values":
+        if not isinstance(arg, list):
+            raise SpecError(f"{where}: values must be a list, got {arg!r}")
+        vals = list(arg)
+    elif kind in ("linspace", "logspace"):
+        m = _mapping(arg, f"{where}.{kind}", ("start", "stop", "num"))
+        lo, hi = _number(m["start"], f"{where}.{kind}.start"), _number(
+            m["stop"], f"{where}.{kind}.stop")
+        num = _count(m["num"], f"{where}.{kind}.num")
+        if kind == "logspace":
+            if lo <= 0 or hi <= 0:
+                raise SpecError(f"{where}.logspace: start and stop must be > 0 (they are the "
+                                f"end values, spaced geometrically), got {lo}, {hi}")
+            vals = np.geomspace(lo, hi, num).tolist()
+        else:
+            vals = np.linspace(lo, hi, num).tolist()
+    elif kind == "uniform":
+        m = _mapping(arg, f"{where}.uniform", ("low", "high", "num", "seed"))
+        lo, hi = _pair([m["low"], m["high"]], f"{where}.uniform low/high")
+        seed = _seed(m["seed"], f"{where}.uniform.seed")
+        vals = np.random.default_rng(seed).uniform(
+            lo, hi, _count(m["num"], f"{where}.uniform.num")).tolist()
+        seeds = (seed,)
+    elif kind == "normal":
+        m = _mapping(arg, f"{where}.normal", ("mean", "std", "num", "seed"))
+        mu, sd = _number(m["mean"], f"{where}.normal.mean"), _number(m["std"],
+                                                                     f"{where}.normal.std")
+        if sd < 0:
+            raise SpecError(f"{where}.normal.std must be >= 0, got {sd}")
+        seed = _seed(m["seed"], f"{where}.normal.seed")
+        vals = np.random.default_rng(seed).normal(
+            mu, sd, _count(m["num"], f"{where}.normal.num")).tolist()
+        seeds = (seed,)
+    else:  # random_polygon: each sample drawn from its own seed, seed + k
+        m = _mapping(arg, f"{where}.random_polygon",
+                     ("num", "seed", "vertices", "half_width", "half_height"))
+        num = _count(m["num"], f"{where}.random_polygon.num")
+        seed = _seed(m["seed"], f"{where}.random_polygon.seed")
+        nv = _pair(m["vertices"], f"{where}.random_polygon.vertices", integer=True)
+        if nv[0] < 3:
+            raise SpecError(f"{where}.random_polygon.vertices: a polygon needs >= 3 vertices")
+        hw = _pair(m["half_width"], f"{where}.random_polygon.half_width")
+        hh = _pair(m["half_height"], f"{where}.random_polygon.half_height")
+        pts = [Point({path: random_convex_polygon(np.random.default_rng(seed + k), nv, hw,
+                                                   hh)}, (seed + k,)) for k in range(num)]
+        return path, pts
+    if not vals:
+        raise SpecError(f"{where}: the axis is empty; give at least one value")
+    return path, [Point({path: v}, seeds) for v in vals]
+
+
+def _axis(ax, where: str) -> tuple[list[str], list[Point]]:
+    if not isinstance(ax, dict):
+        raise SpecError(f"{where} must be a mapping (path + values/linspace/..., zip or "
+                        f"latin_hypercube), got {ax!r}")
+    if "zip" in ax:
+        if len(ax) != 1:
+            raise SpecError(f"{where}: a zip axis holds only 'zip' (a list of axes)")
+        subs = ax["zip"]
+        if not isinstance(subs, list) or len(subs) < 1:
+            raise SpecError(f"{where}.zip must be a non-empty list of axes, got {subs!r}")
+        parts = [_axis_1d(s, f"{where}.zip[{k}]") if isinstance(s, dict) else
+                 _axis(s, f"{where}.zip[{k}]") for k, s in enumerate(subs)]
+        n = {len(p[1]) for p in parts}
+        if len(n) != 1:
+            raise SpecError(f"{where}.zip: the zipped axes have different lengths "
+                            f"({', '.join(f'{p[0]}: {len(p[1])}' for p in parts)})")
+        pts = [Point({k: v for p in ps for k, v in p.values.items()},
+                     tuple(s for p in ps for s in p.seeds)) for ps in zip(*[p[1] for p in parts])]
+        return [p[0] for p in parts], pts
+    if "latin_hypercube" in ax:
+        if len(ax) != 1:
+            raise SpecError(f"{where}: a latin_hypercube axis holds only 'latin_hypercube'")
+        m = _mapping(ax["latin_hypercube"], f"{where}.latin_hypercube",
+                     ("num", "seed", "ranges"))
+        num = _count(m["num"], f"{where}.latin_hypercube.num")
+        seed = _seed(m["seed"], f"{where}.latin_hypercube.seed")
+        ranges = m["ranges"]
+        if not isinstance(ranges, dict) or not ranges:
+            raise SpecError(f"{where}.latin_hypercube.ranges must map each path to "
+                            f"[low, high]; the axis is empty")
+        paths = list(ranges)
+        bounds = []
+        for p in paths:
+            try:
+                parse_path(p)
+            except ScenarioError as e:
+                raise SpecError(f"{where}.latin_hypercube: {e}") from None
+            bounds.append(_pair(ranges[p], f"{where}.latin_hypercube.ranges['{p}']"))
+        from scipy.stats import qmc
+
+        u = qmc.LatinHypercube(d=len(paths), seed=np.random.default_rng(seed)).random(num)
+        lo, hi = np.array(bounds).T
+        X = lo + u * (hi - lo)
+        return paths, [Point(dict(zip(paths, row.tolist())), (seed,)) for row in X]
+    path, pts = _axis_1d(ax, where)
+    return [path], pts
+
+
+def _yaml_load(text: str, where: str):
+    from pydrake.common.yaml import yaml_load_data
+
+    try:
+        return yaml_load_data(data=text)
+    except Exception as e:
+        first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        raise SpecError(f"{where} is not valid YAML: {first}") from None
+
+
+def load_spec(source: str | Path, text: str | None = None) -> Spec:
+    """Reads a SPEC file (or `text`, with relative base paths taken from `source`'s folder),
+    builds every run and validates each generated scenario.
+
+    Raises:
+        SpecError: naming the key, axis or field, and what is allowed.
+    """
+    source = Path(source)
+    where = f"SPEC '{source}'"
+    if text is None:
+        if not source.is_file():
+            raise SpecError(f"SPEC file '{source}' does not exist")
+        text = source.read_text()
+    raw = _yaml_load(text, where)
+    if not isinstance(raw, dict):
+        raise SpecError(f"{where} must be a mapping with keys {', '.join(SPEC_KEYS)}")
+    for k in raw:
+        if k not in SPEC_KEYS:
+            raise SpecError(f"{where}: unknown key '{k}'; allowed: {', '.join(SPEC_KEYS)}")
+    if "base" not in raw:
+        raise SpecError(f"{where}: missing 'base' (a preset name or a scenario file)")
+    name = raw.get("name") or source.stem
+    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9_.-]+", name):
+        raise SpecError(f"{where}: name must be letters, digits, '.', '_' or '-', got {name!r}")
+    base_ref = str(raw["base"])
+    base_path = source.parent / base_ref
+    try:
+        base = load_scenario(base_path if base_path.suffix in (".yaml", ".yml")
+                             and base_path.is_file() else base_ref)
+    except ScenarioError as e:
+        raise SpecError(f"{where}: base: {e}") from None
+    base.simulation.progress = False
+    fixed = raw.get("set") or {}
+    if not isinstance(fixed, dict):
+        raise SpecError(f"{where}: 'set' must map field paths to values, got {fixed!r}")
+    try:
+        for p, v in fixed.items():
+            set_field(base, p, v, check=False)
+        validate(base)
+    except ScenarioError as e:
+        raise SpecError(f"{where}: set: {e}") from None
+    axes_raw = raw.get("axes")
+    if not isinstance(axes_raw, list) or not axes_raw:
+        raise SpecError(f"{where}: 'axes' must be a non-empty list of axes")
+    axes, paths = [], []
+    for k, ax in enumerate(axes_raw):
+        ps, pts = _axis(ax, f"{where}: axes[{k}]")
+        for p in ps:
+            if p in paths:
+                raise SpecError(f"{where}: axes[{k}]: '{p}' is varied by two axes")
+        paths += ps
+        axes.append(pts)
+    study = raw.get("study")
+    spec = Spec(name=name, description=str(raw.get("description") or ""), base=base,
+                fixed=dict(fixed), axes=axes, paths=paths, study=study, source=text)
+    _make_runs(spec, where)
+    return spec
+
+
+def _combos(axes: list[list[Point]]) -> Iterator[tuple[Point, ...]]:
+    if not axes:
+        yield ()
+        return
+    for p in axes[0]:
+        for rest in _combos(axes[1:]):
+            yield (p, *rest)
+
+
+def scenario_yaml(s: Scenario) -> str:
+    from pydrake.common.yaml import yaml_dump_typed
+
+    return yaml_dump_typed(s)
+
+
+def input_hash(yaml_text: str, seed: str = "") -> str:
+    h = hashlib.sha256(yaml_text.encode())
+    if seed:
+        h.update(f"\nseed: {seed}".encode())
+    return h.hexdigest()
+
+
+def _make_runs(spec: Spec, where: str) -> None:
+    seen = set()
+    for combo in _combos(spec.axes):
+        values = {k: v for p in combo for k, v in p.values.items()}
+        seed = ";".join(str(s) for p in combo for s in p.seeds)
+        s = copy.deepcopy(spec.base)
+        try:
+            for path, v in values.items():
+                set_field(s, path, v, check=False)
+            validate(s)
+            values = {path: get_field(s, path) for path in values}  # as the run sees them
+        except ScenarioError as e:
+            shown = ", ".join(f"{k} = {_short(v)}" for k, v in values.items())
+            raise SpecError(f"{where}: run {len(spec.runs) + spec.duplicates} ({shown}): "
+                            f"{e}") from None
+        # The runs share the SPEC's name: the hash covers what a run depends on, not its place
+        # in the sweep, so reordering the axes or growing a grid keeps the finished runs.
+        s.name = spec.name
+        text = scenario_yaml(s)
+        h = input_hash(text, seed)
+        if h in seen:
+            spec.duplicates += 1
+            continue
+        seen.add(h)
+        spec.runs.append(Run(len(spec.runs), values, text, seed, h))
+
+
+def _short(v) -> str:
+    t = json.dumps(v)
+    return t if len(t) <= 40 else t[:37] + "..."
+
+
+# ----------------------------------------------------------------------------------------------
+# The worker: one scenario in, one row out
+
+METRICS = (
+    "index", "hash", "seed", "status", "message", "status_time_s", "sim_time_s",
+    "equilibrium_ok", "res_parallel_deg", "res_fc_N", "res_eq27_deg", "res_eq23_deg",
+    "res_eq24_m2", "res_qdot_rad_s", "settling_time_s", "rest_time_s",
+    "max_force_angle_deg", "max_force_angle_after_10ms_deg", "friction_cone_deg",
+    "fc1_N", "fc2_N", "dx1_m", "dx2_m", "alpha_deg", "phi0_deg", "rel_orientation_deg",
+    "gamma_s_deg", "beta1_deg", "beta2_deg", "eq27_error_deg", "wall_time_s",
+)
+STATUS_ERROR = "error"
+
+
+def _signed_max(vals):
+    vals = [v for v in vals if v is not None]
+    return max(vals, key=abs) if vals else None
+
+
+def _residuals(report: dict) -> dict:
+    """The equilibrium report's residuals grouped into fixed columns (signed, largest |·|)."""
+
+    def pick(pred):
+        return _signed_max([v["residual"] for k, v in report.items() if pred(k)])
+
+    return {
+        "res_parallel_deg": pick(lambda k: "parallel" in k),
+        "res_fc_N": pick(lambda k: k.startswith("f_c")),
+        "res_eq27_deg": pick(lambda k: "(27)" in k),
+        "res_eq23_deg": pick(lambda k: "(23)" in k),
+        "res_eq24_m2": pick(lambda k: "(24)" in k),
+        "res_qdot_rad_s": pick(lambda k: "qdot" in k),
+    }
+
+
+def rest_time(result) -> float | None:
+    """First time after which the joints stay at rest and both contact forces stay at f_d
+    (the speed and force tolerances of the equilibrium report): a static grasp, whatever the
+    angle relations; None when the run does not end so."""
+    from .metrics import TOLERANCES, series
+
+    ser = series(result)
+    tol = TOLERANCES[result.backend]
+    fd = result.scenario.controller.f_d
+    with np.errstate(invalid="ignore"):
+        ok = (np.all(np.abs(ser.f_c - fd) <= tol["force_N"], axis=1)
+              & (np.max(np.abs(ser.qdot), axis=1) <= tol["speed"])
+              & (np.linalg.norm(ser.v_obj, axis=1) <= tol["speed"]))
+    if len(ok) == 0 or not ok[-1]:
+        return None
+    bad = np.nonzero(~ok)[0]
+    return float(ser.t[bad[-1] + 1]) if len(bad) else float(ser.t[0])
+
+
+def row_from_result(result) -> dict:
+    """The table's metric columns of one finished run, from metrics.summarize(result)."""
+    from .metrics import summarize
+
+    sm = summarize(result)
+    f = sm["final"]
+    beta = f.get("beta_deg") or [None, None]
+    rel, gam = f.get("relative_orientation_deg"), f.get("gamma_s_deg")
+    err = None if rel is None or gam is None else rel - gam
+    ok = result.status == "ok"
+    row = {
+        "status": sm["status"], "message": sm["status_message"] or "",
+        "status_time_s": sm["status_time"], "sim_time_s": sm["duration"],
+        "equilibrium_ok": bool(sm["equilibrium_ok"]) and ok,
+        **_residuals(sm["equilibrium"]),
+        "settling_time_s": sm["settling_time"] if ok else None,
+        "rest_time_s": rest_time(result) if ok else None,
+        "max_force_angle_deg": sm["max_force_angle_deg"],
+        "max_force_angle_after_10ms_deg": sm["max_force_angle_after_10ms_deg"],
+        "friction_cone_deg": math.degrees(math.atan(result.scenario.tips.friction)),
+        "fc1_N": f["contact_force"][0], "fc2_N": f["contact_force"][1],
+        "dx1_m": f["deformation"][0], "dx2_m": f["deformation"][1],
+        "alpha_deg": f["alpha_deg"], "phi0_deg": f["phi0_deg"],
+        "rel_orientation_deg": rel, "gamma_s_deg": gam,
+        "beta1_deg": beta[0], "beta2_deg": beta[1],
+        # eq. (27): phi2 - phi1 - gamma_s should equal beta_i; the error is what remains.
+        "eq27_error_deg": None if err is None or beta[0] is None else
+        _signed_max([err - beta[0], err - beta[1]]),
+    }
+    return row
+
+
+def execute(task: dict) -> dict:
+    """Runs one task in a worker (a pool process or a Dask worker) and returns its row.
+
+    task: {"index", "hash", "seed", "yaml" (the scenario), "keep" (a folder for result.npz +
+    summary.json, or None), "html" (also write keep/recording.html)}. Never raises for a run's
+    own failure: the row's status is "error" and the message says what happened.
+    """
+    os.environ.setdefault("MPLBACKEND", "Agg")
+    from .scenario import parse_scenario
+    from .sim import simulate
+
+    t0 = time.perf_counter()
+    base = {"index": task["index"], "hash": task["hash"], "seed": task.get("seed", "")}
+    try:
+        s = parse_scenario(task["yaml"], f"run {task['index']}")
+        s.simulation.progress = False
+        kwargs = {}
+        if task.get("html"):
+            from .visualize import start_meshcat
+
+            kwargs = {"meshcat": start_meshcat(),
+                      "html": str(Path(task["keep"]) / "recording.html")}
+        result = simulate(s, **kwargs)
+        row = row_from_result(result)
+        if task.get("keep"):
+            result.save(task["keep"])
+    except Exception as e:  # a row, never an aborted sweep
+        first = str(e).strip().splitlines()[0] if str(e).strip() else ""
+        row = {"status": STATUS_ERROR, "message": f"{type(e).__name__}: {first}"}
+    row["wall_time_s"] = time.perf_counter() - t0
+    return {**base, **row}
+
+
+# ----------------------------------------------------------------------------------------------
+# Engines
+
+
+def _local_results(tasks: list[dict], jobs: int) -> Iterator[dict]:
+    import multiprocessing as mp
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from concurrent.futures.process import BrokenProcessPool
+
+    # A fresh worker every 50 runs: pydrake 1.51 does not free Python LeafSystems.
+    pool = ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn"),
+                               max_tasks_per_child=50)
+    try:
+        pending = {pool.submit(execute, t): t for t in tasks}
+        while pending:
+            done, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in done:
+                task = pending.pop(fut)
+                try:
+                    yield fut.result()
+                except BrokenProcessPool:
+                    raise EngineError(
+                        f"a worker process died (run {task['index']} or one beside it); the "
+                        "finished runs are in the table: rerun with --resume") from None
+    finally:
+        pool.shutdown(wait=False, cancel_futures=True)
+
+
+def _dask_client(jobs: int, scheduler: str | None):
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise EngineError(f"--engine dask needs the cluster extra: {CLUSTER_HINT}") from None
+    if scheduler:
+        try:
+            return Client(scheduler, timeout="20s"), None
+        except (OSError, TimeoutError, ValueError) as e:
+            raise EngineError(f"cannot reach the Dask scheduler at {scheduler}: {e}") from None
+    cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True,
+                           dashboard_address=None)
+    return Client(cluster), cluster
+
+
+def _dask_results(tasks: list[dict], jobs: int, scheduler: str | None) -> Iterator[dict]:
+    client, cluster = _dask_client(jobs, scheduler)
+    try:
+        from distributed import as_completed
+
+        futures = client.map(execute, tasks, key=[f"drake-pinch-{t['hash']}" for t in tasks],
+                             pure=False)
+        index = {f.key: t for f, t in zip(futures, tasks)}
+        for fut in as_completed(futures):
+            task = index[fut.key]
+            try:
+                yield fut.result()
+            except Exception as e:  # the worker died (KilledWorker) or the task could not run
+                first = str(e).strip().splitlines()[0] if str(e).strip() else ""
+                yield {"index": task["index"], "hash": task["hash"], "seed": task["seed"],
+                       "status": STATUS_ERROR, "message": f"{type(e).__name__}: {first}"}
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def results(tasks: list[dict], engine: str = "local", jobs: int = 1,
+            scheduler: str | None = None) -> Iterator[dict]:
+    """Rows of `tasks` (see :func:`execute`) in the order they finish."""
+    if not tasks:
+        return iter(())
+    if engine == "dask":
+        return _dask_results(tasks, jobs, scheduler)
+    return _local_results(tasks, jobs)
+
+
+class Progress:
+    """done/total, failures and ETA: a tqdm bar on a terminal, plain lines otherwise (no
+    carriage returns in a log file)."""
+
+    def __init__(self, total: int, initial: int = 0, unit: str = "run", file=None):
+        from tqdm import tqdm
+
+        self.file = file or sys.stderr
+        self.tty = hasattr(self.file, "isatty") and self.file.isatty()
+        self.total, self.done, self.failed = total, initial, 0
+        self.t0 = time.perf_counter()
+        self.last_line = -1e9
+        self.start = initial
+        self.unit = unit
+        self._fmt = tqdm.format_meter
+        self.bar = tqdm(total=total, initial=initial, unit=unit, file=self.file,
+                        dynamic_ncols=True) if self.tty else None
+
+    def update(self, failed: bool, note: str = "") -> None:
+        self.done += 1
+        self.failed += bool(failed)
+        if self.bar is not None:
+            self.bar.set_postfix_str(f"{self.failed} failed", refresh=False)
+            self.bar.update(1)
+            return
+        now = time.perf_counter()
+        if now - self.last_line >= 10 or self.done == self.total:
+            self.last_line = now
+            line = self._fmt(self.done, self.total, now - self.t0, unit=self.unit,
+                             initial=self.start, postfix=f"{self.failed} failed",
+                             bar_format="{n_fmt}/{total_fmt} {unit}s ({percentage:.0f}%), "
+                                        "{elapsed} elapsed, ETA {remaining}{postfix}")
+            self.file.write(f"  {line}{'; ' + note if note else ''}\n")
+            self.file.flush()
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+# ----------------------------------------------------------------------------------------------
+# The table
+
+
+class Table:
+    """results.csv: header once, then one complete line per finished run, each written with
+    a single os.write on an O_APPEND descriptor and fsync'ed."""
+
+    def __init__(self, path: Path, columns: list[str], resume: bool):
+        self.path, self.columns = Path(path), list(columns)
+        self.done: set[str] = set()
+        self.rows_before = 0
+        if self.path.exists() and self.path.stat().st_size > 0:
+            if not resume:
+                raise SpecError(f"{self.path} already exists: pass --resume to continue that "
+                                "sweep, or choose another --out")
+            self._recover()
+        else:
+            self._append(self._line(self.columns))
+
+    def _recover(self) -> None:
+        data = self.path.read_bytes()
+        cut = data.rfind(b"\n") + 1
+        if cut < len(data):  # a last line cut short by a kill: drop it
+            with open(self.path, "r+b") as fh:
+                fh.truncate(cut)
+                fh.flush()
+                os.fsync(fh.fileno())
+            data = data[:cut]
+        lines = list(csv.reader(io.StringIO(data.decode())))
+        if not lines or lines[0] != self.columns:
+            raise SpecError(f"{self.path} holds another sweep's table (its columns differ from "
+                            "this SPEC's); choose another --out")
+        h = self.columns.index("hash")
+        for k, row in enumerate(lines[1:], 2):
+            if len(row) != len(self.columns):
+                raise SpecError(f"{self.path} line {k} has {len(row)} fields, not "
+                                f"{len(self.columns)}: the table is damaged")
+            self.done.add(row[h])
+        self.rows_before = len(lines) - 1
+
+    @staticmethod
+    def _line(values) -> str:
+        buf = io.StringIO()
+        csv.writer(buf, lineterminator="\n").writerow(values)
+        return buf.getvalue()
+
+    def _append(self, text: str) -> None:
+        fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+        try:
+            data = text.encode()
+            while data:
+                data = data[os.write(fd, data):]
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+
+    def append(self, row: dict) -> None:
+        self._append(self._line([_cell(row.get(c)) for c in self.columns]))
+        self.done.add(row["hash"])
+
+
+def _cell(v) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return "" if not math.isfinite(v) else repr(v)
+    if isinstance(v, (list, tuple, dict)):
+        return json.dumps(v, separators=(",", ":"))
+    return " ".join(str(v).split())  # one line per row, whatever the message holds
+
+
+def read_table(path: str | Path) -> list[dict]:
+    """results.csv as dicts with numbers, booleans and JSON lists parsed back."""
+
+    def parse(v: str):
+        if v == "":
+            return None
+        if v in ("true", "false"):
+            return v == "true"
+        if v[0] in "[{":
+            try:
+                return json.loads(v)
+            except ValueError:
+                return v
+        try:
+            return float(v) if any(c in v for c in ".eEn") else int(v)
+        except ValueError:
+            return v
+
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    return [{k: (v if k in ("hash", "seed", "message", "status") else parse(v))
+             for k, v in r.items()} for r in rows]
+
+
+# ----------------------------------------------------------------------------------------------
+# The sweep
+
+
+@dataclass
+class SweepOutcome:
+    total: int
+    skipped: int
+    ran: int
+    failed: int
+    wall_s: float
+    table: Path
+
+
+def run_tasks(tasks: list[dict], engine: str = "local", jobs: int = 1,
+              scheduler: str | None = None, on_row: Callable[[dict], None] | None = None,
+              progress: Progress | None = None) -> list[dict]:
+    """The one parallel machinery of the project: runs `tasks` on the engine, calls
+    `on_row(row)` as each finishes (in the parent), updates `progress`, returns the rows."""
+    rows = []
+    for row in results(tasks, engine, jobs, scheduler):
+        if on_row is not None:
+            on_row(row)
+        rows.append(row)
+        if progress is not None:
+            progress.update(row["status"] != "ok", f"run {row['index']}: {row['status']}")
+    return rows
+
+
+def sweep(spec: Spec, out: Path, engine: str = "local", jobs: int = 1,
+          scheduler: str | None = None, resume: bool = False, keep_runs: bool = False,
+          log=sys.stderr) -> SweepOutcome:
+    """Runs every run of `spec` not yet in OUT/results.csv, appending rows as they finish."""
+    out.mkdir(parents=True, exist_ok=True)
+    table = Table(out / "results.csv", ["index", *spec.paths, *METRICS[1:]], resume)
+    (out / "spec.yaml").write_text(spec.source)
+    todo = [r for r in spec.runs if r.hash not in table.done]
+    skipped = len(spec.runs) - len(todo)
+    dup = f" ({spec.duplicates} duplicates dropped)" if spec.duplicates else ""
+    print(f"drake-pinch sweep '{spec.name}': {len(spec.runs)} runs{dup}, all validated; "
+          f"{skipped} already in {table.path}, {len(todo)} to run on {engine} "
+          f"({scheduler or f'{jobs} worker(s)'})", file=log, flush=True)
+    tasks = [{"index": r.index, "hash": r.hash, "seed": r.seed, "yaml": r.scenario_yaml,
+              "keep": str(out / "runs" / f"{r.index:05d}-{r.hash[:12]}") if keep_runs else None,
+              "values": r.values} for r in todo]
+    by_hash = {r.hash: r for r in todo}
+    progress = Progress(len(spec.runs), initial=skipped, file=log)
+    t0 = time.perf_counter()
+    failed = 0
+
+    def on_row(row):
+        nonlocal failed
+        failed += row["status"] != "ok"
+        table.append({**row, **by_hash[row["hash"]].values})
+
+    try:
+        run_tasks(tasks, engine, jobs, scheduler, on_row, progress)
+    finally:
+        progress.close()
+    return SweepOutcome(len(spec.runs), skipped, len(todo), failed,
+                        time.perf_counter() - t0, table.path)
+
+
+# ----------------------------------------------------------------------------------------------
+# Studies shipped with the package
+
+
+def study_names() -> list[str]:
+    from importlib import resources
+
+    pkg = resources.files("drake_pinch.studies")
+    return sorted(p.name[:-5] for p in pkg.iterdir() if p.name.endswith(".yaml"))
+
+
+def study_spec(name: str) -> Spec:
+    from importlib import resources
+
+    if name not in study_names():
+        raise SpecError(f"unknown study '{name}'; studies: {', '.join(study_names())}")
+    path = resources.files("drake_pinch.studies").joinpath(name + ".yaml")
+    return load_spec(Path(f"{name}.yaml"), path.read_text())
