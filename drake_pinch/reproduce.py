@@ -16,10 +16,6 @@ produce are the ellipse {h : hᵀ J_R J_Rᵀ h ≤ 1}, drawn at the midpoint of 
 from __future__ import annotations
 
 import csv
-import multiprocessing as mp
-import sys
-import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -64,57 +60,29 @@ def scenario_for(case: Case):
     return validate(s)
 
 
-def _run_one(case: Case, out_dir: str, html: bool) -> tuple[str, str, float]:
-    """Runs in a worker process; returns (case name, status, wall seconds)."""
-    import os
+def _task(case: Case, out: Path, html: bool) -> dict:
+    """The sweep runner's task for a case: its scenario as YAML, its Result kept in
+    OUT/cases/<case>/ (with a Meshcat recording when `html`)."""
+    from .sweep import input_hash, scenario_yaml
 
-    os.environ.setdefault("MPLBACKEND", "Agg")
-    from .sim import simulate
-
-    s = scenario_for(case)
-    folder = Path(out_dir) / "cases" / case.name
-    meshcat = None
-    if html:
-        from .visualize import start_meshcat
-
-        meshcat = start_meshcat()
-    t0 = time.perf_counter()
-    kwargs = {"html": str(folder / "recording.html")} if html else {}
-    result = simulate(s, meshcat=meshcat, **kwargs)
-    result.save(folder)
-    return case.name, result.status, time.perf_counter() - t0
-
-
-def _progress(done: int, total: int, t0: float, last: str) -> None:
-    n = int(30 * done / total)
-    sys.stderr.write(f"\r  [{'#' * n}{'.' * (30 - n)}] {done}/{total} cases, "
-                     f"{time.perf_counter() - t0:6.1f} s  {last[:40]:40s}")
-    sys.stderr.flush()
+    text = scenario_yaml(scenario_for(case))
+    return {"index": case.name, "hash": input_hash(text), "seed": "", "yaml": text,
+            "keep": str(out / "cases" / case.name), "html": html}
 
 
 def run_cases(todo: list[Case], out: Path, jobs: int, html: bool = False) -> dict[str, str]:
-    """Runs the cases over `jobs` processes (spawn-safe) with a progress bar."""
-    statuses = {}
-    t0 = time.perf_counter()
-    _progress(0, len(todo), t0, "")
-    if jobs <= 1:
-        for k, c in enumerate(todo, 1):
-            name, status, _ = _run_one(c, str(out), html)
-            statuses[name] = status
-            _progress(k, len(todo), t0, f"{name}: {status}")
-    else:
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as pool:
-            futures = {pool.submit(_run_one, c, str(out), html): c for c in todo}
-            for k, fut in enumerate(as_completed(futures), 1):
-                c = futures[fut]
-                try:
-                    name, status, _ = fut.result()
-                except Exception as e:  # keep the other cases; report this one
-                    name, status = c.name, f"failed: {str(e).strip().splitlines()[0]}"
-                statuses[name] = status
-                _progress(k, len(todo), t0, f"{name}: {status}")
-    sys.stderr.write("\n")
-    return statuses
+    """Runs the cases on the sweep runner's local pool (spawn-safe, `jobs` processes) with its
+    progress bar; returns {case name: status} ("error: ..." for a case that raised)."""
+    from .sweep import Progress, run_tasks
+
+    progress = Progress(len(todo), unit="case")
+    try:
+        rows = run_tasks([_task(c, out, html) for c in todo], "local", max(1, jobs),
+                         progress=progress)
+    finally:
+        progress.close()
+    return {r["index"]: r["status"] if r["status"] != "error" else f"error: {r['message']}"
+            for r in rows}
 
 
 def reproduce(out: Path, backends, jobs: int, html: bool = False, only=None) -> dict:

@@ -127,6 +127,7 @@ def _coerce(value, tp, where: str):
                 pass
         raise bad()
     if tp is float:
+        value = _yaml11_float(value)
         if isinstance(value, bool) or not isinstance(value, (int, float, np.floating,
                                                              np.integer)):
             raise bad()
@@ -279,7 +280,16 @@ def _mapping(v, where: str, keys: Iterable[str]) -> dict:
     return v
 
 
+_FLOAT_TEXT = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
+
+
+def _yaml11_float(v):
+    """YAML 1.1 (PyYAML, under pydrake's loader) reads 1.0e5 as a string: take it as 1.0e5."""
+    return float(v) if isinstance(v, str) and _FLOAT_TEXT.match(v.strip()) else v
+
+
 def _number(v, where: str) -> float:
+    v = _yaml11_float(v)
     if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
         raise SpecError(f"{where} must be a finite number, got {v!r}")
     return float(v)
@@ -490,8 +500,7 @@ def load_spec(source: str | Path, text: str | None = None) -> Spec:
         raise SpecError(f"{where}: 'set' must map field paths to values, got {fixed!r}")
     try:
         for p, v in fixed.items():
-            set_field(base, p, v, check=False)
-        validate(base)
+            set_field(base, p, v, check=False)  # validated with the axes' values, per run
     except ScenarioError as e:
         raise SpecError(f"{where}: set: {e}") from None
     axes_raw = raw.get("axes")
@@ -713,11 +722,18 @@ def _local_results(tasks: list[dict], jobs: int) -> Iterator[dict]:
         pool.shutdown(wait=False, cancel_futures=True)
 
 
-def _dask_client(jobs: int, scheduler: str | None):
+def require_dask() -> None:
+    """Raises EngineError (with the pip command) when Dask distributed is not installed."""
     try:
-        from distributed import Client, LocalCluster
+        import distributed  # noqa: F401
     except ImportError:
         raise EngineError(f"--engine dask needs the cluster extra: {CLUSTER_HINT}") from None
+
+
+def _dask_client(jobs: int, scheduler: str | None):
+    require_dask()
+    from distributed import Client, LocalCluster
+
     if scheduler:
         try:
             return Client(scheduler, timeout="20s"), None
@@ -931,6 +947,8 @@ def sweep(spec: Spec, out: Path, engine: str = "local", jobs: int = 1,
           scheduler: str | None = None, resume: bool = False, keep_runs: bool = False,
           log=sys.stderr) -> SweepOutcome:
     """Runs every run of `spec` not yet in OUT/results.csv, appending rows as they finish."""
+    if engine == "dask":
+        require_dask()
     out.mkdir(parents=True, exist_ok=True)
     table = Table(out / "results.csv", ["index", *spec.paths, *METRICS[1:]], resume)
     (out / "spec.yaml").write_text(spec.source)

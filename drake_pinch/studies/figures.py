@@ -1,0 +1,253 @@
+"""The studies' maps and summaries, drawn from a sweep's ``results.csv`` on
+``matplotlib.figure.Figure`` objects (no pyplot state).
+
+A run *reaches a static grasp* when it ends ok with the joints and the object at rest and both
+contact forces at f_d (the speed and force tolerances of the equilibrium report): the table's
+``rest_time_s`` is the time from which that holds. ``settling_time_s`` additionally asks every
+angle relation of Section 4 to hold within its tolerance (``equilibrium_ok``).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+from matplotlib.colors import ListedColormap
+from matplotlib.figure import Figure
+
+from ..sweep import read_table
+
+PAPER_START = (8.0, 95.0)  # h1 - h2 [mm], phi2(0) - phi1(0) [deg] of Section 6
+
+
+def _static(r) -> bool:
+    return r["status"] == "ok" and r["rest_time_s"] is not None
+
+
+def _fmt(v, f=".3g"):
+    return "—" if v is None or (isinstance(v, float) and not math.isfinite(v)) else f"{v:{f}}"
+
+
+def _save(fig: Figure, path: Path) -> Path:
+    fig.savefig(path, dpi=130)
+    return path
+
+
+def _table(head: list[str], rows: list[list]) -> list[str]:
+    out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    return out + ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
+
+
+# ---------------------------------------------------------------------------------------------
+def roa(out: Path, rows: list[dict]) -> list[Path]:
+    paths, md = [], ["# Region of attraction", "",
+                     "Starts: contact height difference h1 − h2 (h1 = −h2) × initial relative "
+                     "orientation φ2(0) − φ1(0) (φ1(0) = −(φ2(0) − φ1(0))/2), γ_s = 0, "
+                     "hydroelastic backend, "
+                     f"{_fmt(max(r['sim_time_s'] or 0 for r in rows), 'g')} s per run. Colour: "
+                     "time to a static grasp (joints and object at rest, f_c = f_d). "
+                     "The star is the paper's start (8 mm, 95°).", ""]
+    summary = []
+    for shape in sorted({r["object.shape"] for r in rows}, key=["parallel", "halfdisk"].index
+                        if {r["object.shape"] for r in rows} <= {"parallel", "halfdisk"}
+                        else str):
+        sub = [r for r in rows if r["object.shape"] == shape]
+        dh = sorted({round((r["initial.contact_heights[0]"] - r["initial.contact_heights[1]"])
+                           * 1e3, 6) for r in sub})
+        rel = sorted({r["initial.relative_orientation_deg"] for r in sub})
+        T = np.full((len(rel), len(dh)), np.nan)  # time to rest
+        C = np.full((len(rel), len(dh)), np.nan)  # 0 no start, 1 not static, 2 static
+        for r in sub:
+            i = rel.index(r["initial.relative_orientation_deg"])
+            j = dh.index(round((r["initial.contact_heights[0]"]
+                                - r["initial.contact_heights[1]"]) * 1e3, 6))
+            if r["status"] == "error":
+                C[i, j] = 0
+            elif _static(r):
+                C[i, j], T[i, j] = 2, r["rest_time_s"]
+            else:
+                C[i, j] = 1
+        fig = Figure(figsize=(7.0, 5.2), layout="constrained")
+        ax = fig.add_subplot()
+        x, y = np.array(dh), np.array(rel)
+        cat = ListedColormap(["0.82", "tab:red", "white"])
+        ax.pcolormesh(x, y, C, cmap=cat, vmin=-0.5, vmax=2.5, shading="nearest")
+        Tm = np.ma.masked_invalid(T)
+        mesh = ax.pcolormesh(x, y, Tm, cmap="viridis", shading="nearest")
+        fig.colorbar(mesh, ax=ax, label="time to a static grasp [s]")
+        starts = C > 0
+        conv = C == 2
+        if starts.any() and (~conv & starts).any() and conv.any():
+            ax.contour(x, y, conv.astype(float), levels=[0.5], colors="k", linewidths=1.5)
+        ax.plot(*PAPER_START, marker="*", ms=16, mfc="gold", mec="k", ls="none",
+                label="paper's start")
+        ax.plot([], [], "s", color="0.82", label="no start: fingers cannot reach it")
+        ax.plot([], [], "s", color="tab:red", label="no static grasp in the run")
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=3, fontsize=8)
+        ax.set_xlabel("initial contact height difference h1 − h2 [mm]")
+        ax.set_ylabel("initial relative orientation φ2(0) − φ1(0) [deg]")
+        n_start, n_conv = int(starts.sum()), int(conv.sum())
+        ax.set_title(f"{shape}: {n_conv} of {n_start} reachable starts reach a static grasp")
+        paths.append(_save(fig, out / f"roa_{shape}.png"))
+        failed = [r for r in sub if r["status"] != "error" and not _static(r)]
+        strict = [r for r in sub if r["settling_time_s"] is not None]
+        times = T[np.isfinite(T)]
+        summary.append([shape, len(sub), n_start, n_conv, len(failed), len(strict),
+                        _fmt(times.min() if times.size else None),
+                        _fmt(times.max() if times.size else None)])
+        if n_start == 0:
+            verdict = "no start in the range could be set up"
+        elif not failed:
+            verdict = ("no boundary found in the range: every start the fingers can reach "
+                       "ends in a static grasp; the map's edge is the fingers' reach")
+        else:
+            worst = ", ".join(sorted({r["status"] for r in failed}))
+            verdict = (f"{len(failed)} reachable starts do not end in a static grasp "
+                       f"({worst}); the black line is the region's boundary")
+        md.append(f"- **{shape}**: {verdict}.")
+    md += ["", *_table(["object", "runs", "reachable starts", "static grasp",
+                        "not static", "all Section 4 relations (settled)",
+                        "fastest [s]", "slowest [s]"], summary), "",
+           "Maps: " + ", ".join(f"`{p.name}`" for p in paths), ""]
+    (out / "summary.md").write_text("\n".join(md))
+    return [*paths, out / "summary.md"]
+
+
+# ---------------------------------------------------------------------------------------------
+def robustness(out: Path, rows: list[dict]) -> list[Path]:
+    ran = [r for r in rows if r["status"] != "error"]
+    ok = [r for r in ran if _static(r)]
+    paths = []
+
+    fig = Figure(figsize=(6.6, 5.0), layout="constrained")
+    ax = fig.add_subplot()
+    cone = np.array([r["friction_cone_deg"] for r in ran])
+    peak = np.array([r["max_force_angle_after_10ms_deg"] if r["max_force_angle_after_10ms_deg"]
+                     is not None else np.nan for r in ran])
+    mass = np.array([r["object.mass"] for r in ran])
+    good = np.array([_static(r) for r in ran], dtype=bool)
+    lim = [0, max(50.0, np.nanmax(np.r_[cone, peak, 0]) * 1.05)]
+    sc = None
+    for mask, marker, label in ((good, "o", "static grasp"), (~good, "X", "no static grasp")):
+        if mask.any():
+            sc = ax.scatter(cone[mask], peak[mask], c=mass[mask], marker=marker, s=46,
+                            cmap="plasma", vmin=mass.min(), vmax=mass.max(), edgecolors="k",
+                            linewidths=0.5, label=label)
+    if sc is not None:
+        fig.colorbar(sc, ax=ax, label="object mass [kg]")
+    ax.plot(lim, lim, "k--", lw=1, label="edge of the friction cone")
+    ax.set_xlim(lim)
+    ax.set_ylim(lim)
+    ax.set_xlabel("friction cone half-angle atan(μ) [deg]")
+    ax.set_ylabel("peak force angle after 10 ms [deg]")
+    ax.legend(fontsize=8)
+    ax.set_title("peak force angle against the friction cone")
+    paths.append(_save(fig, out / "robustness_force_angle.png"))
+
+    fig = Figure(figsize=(6.6, 5.0), layout="constrained")
+    ax = fig.add_subplot()
+    pred = np.array([0.5 * (r["beta1_deg"] + r["beta2_deg"]) for r in ok])
+    got = np.array([r["rel_orientation_deg"] - r["gamma_s_deg"] for r in ok])
+    E = np.array([r["tips.hydroelastic_modulus"] for r in ok])
+    if len(ok):
+        sc = ax.scatter(pred, got, c=E, cmap="viridis", s=46, edgecolors="k", linewidths=0.5)
+        fig.colorbar(sc, ax=ax, label="tip hydroelastic modulus [Pa]")
+        lo, hi = min(pred.min(), got.min()), max(pred.max(), got.max())
+        pad = 0.05 * (hi - lo + 1e-9)
+        ax.plot([lo - pad, hi + pad], [lo - pad, hi + pad], "k--", lw=1, label="eq. (27)")
+        ax.legend(fontsize=8)
+    ax.set_xlabel("eq. (27) prediction (β1 + β2)/2 [deg]")
+    ax.set_ylabel("final φ2 − φ1 − γ_s [deg]")
+    ax.set_title("final relative orientation against eq. (27)")
+    paths.append(_save(fig, out / "robustness_eq27.png"))
+
+    err = np.array([abs(r["eq27_error_deg"]) for r in ok if r["eq27_error_deg"] is not None])
+    inside = [r for r in ran if r["max_force_angle_after_10ms_deg"] is not None
+              and r["max_force_angle_after_10ms_deg"] <= r["friction_cone_deg"]]
+    by_mu = []
+    for lo, hi in ((0.0, 0.5), (0.5, 1.0), (1.0, 10.0)):
+        b = [r for r in rows if lo <= r["tips.friction"] < hi]
+        if b:
+            by_mu.append([f"{lo:g}–{hi:g}" if hi < 10 else f"≥ {lo:g}", len(b),
+                          sum(_static(r) for r in b),
+                          f"{100 * sum(_static(r) for r in b) / len(b):.0f} %"])
+    statuses = {}
+    for r in rows:
+        statuses[r["status"]] = statuses.get(r["status"], 0) + 1
+    md = ["# Robustness: what the controller does not know", "",
+          f"{len(rows)} runs: random convex polygons × (mass, friction, tip modulus) from a "
+          "Latin hypercube; γ_s = 0, the paper's start, hydroelastic backend.", "",
+          f"- Success (a static grasp at f_d): **{len(ok)} of {len(rows)} "
+          f"({100 * len(ok) / max(len(rows), 1):.0f} %)**; statuses: "
+          + ", ".join(f"{k} {v}" for k, v in sorted(statuses.items())) + ".",
+          f"- Final orientation error against eq. (27), |φ2 − φ1 − γ_s − β_i| (largest i), "
+          f"over the successful runs: median {_fmt(np.median(err) if err.size else None)}°, "
+          f"max {_fmt(err.max() if err.size else None)}°.",
+          f"- Peak force angle (after 10 ms) inside the friction cone atan(μ): "
+          f"{len(inside)} of {len(ran)} runs that started.", "",
+          *_table(["friction μ", "runs", "static grasp", "success"], by_mu), "",
+          "Maps: " + ", ".join(f"`{p.name}`" for p in paths), ""]
+    (out / "summary.md").write_text("\n".join(md))
+    return [*paths, out / "summary.md"]
+
+
+# ---------------------------------------------------------------------------------------------
+def gains(out: Path, rows: list[dict]) -> list[Path]:
+    kv = sorted({r["controller.k_v"] for r in rows})
+    fd = sorted({r["controller.f_d"] for r in rows})
+    T = np.full((len(fd), len(kv)), np.nan)
+    A = np.full((len(fd), len(kv)), np.nan)
+    for r in rows:
+        i, j = fd.index(r["controller.f_d"]), kv.index(r["controller.k_v"])
+        if _static(r):
+            T[i, j] = r["rest_time_s"]
+        if r["max_force_angle_after_10ms_deg"] is not None:
+            A[i, j] = r["max_force_angle_after_10ms_deg"]
+    paths = []
+    for M, name, label, cmap in ((T, "gains_settling.png", "time to a static grasp [s]",
+                                  "viridis"),
+                                 (A, "gains_force_angle.png",
+                                  "peak force angle after 10 ms [deg]", "magma")):
+        fig = Figure(figsize=(6.6, 5.0), layout="constrained")
+        ax = fig.add_subplot()
+        ax.set_facecolor("tab:red")
+        mesh = ax.pcolormesh(kv, fd, np.ma.masked_invalid(M), cmap=cmap, shading="nearest")
+        fig.colorbar(mesh, ax=ax, label=label)
+        for i in range(len(fd)):
+            for j in range(len(kv)):
+                if np.isfinite(M[i, j]):
+                    ax.text(kv[j], fd[i], f"{M[i, j]:.2g}", ha="center", va="center",
+                            fontsize=7, color="w")
+        ax.set_xscale("log")
+        ax.plot(0.005, 4.0, marker="*", ms=14, mfc="gold", mec="k", ls="none",
+                label="the paper's gains")
+        ax.legend(loc="upper right", fontsize=8)
+        ax.set_xlabel("joint damping k_v [N m s/rad]")
+        ax.set_ylabel("desired grasp force f_d [N]")
+        ax.set_title(label.split(" [")[0] + (" (red: none in the run)" if M is T else ""))
+        paths.append(_save(fig, out / name))
+    head = ["f_d [N] \\ k_v [N m s/rad]", *[f"{k:.3g}" for k in kv]]
+    md = ["# Gains: k_v × f_d", "",
+          f"{len(rows)} hydroelastic runs from the paper's start, γ_s = 0. Time to a static "
+          "grasp [s] (— : none within the run):", "",
+          *_table(head, [[f"{f:g}", *[_fmt(T[i, j]) for j in range(len(kv))]]
+                         for i, f in enumerate(fd)]), "",
+          "Peak force angle after 10 ms [deg]:", "",
+          *_table(head, [[f"{f:g}", *[_fmt(A[i, j]) for j in range(len(kv))]]
+                         for i, f in enumerate(fd)]), "",
+          "Maps: " + ", ".join(f"`{p.name}`" for p in paths), ""]
+    (out / "summary.md").write_text("\n".join(md))
+    return [*paths, out / "summary.md"]
+
+
+STUDIES = {"roa": roa, "robustness": robustness, "gains": gains}
+
+
+def draw_study(name: str, out: str | Path) -> list[Path]:
+    """Draws study `name`'s maps and summary.md into `out` from `out`/results.csv."""
+    out = Path(out)
+    rows = read_table(out / "results.csv")
+    if not rows:
+        return []
+    return STUDIES[name](out, rows)
