@@ -945,8 +945,9 @@ def run_tasks(tasks: list[dict], engine: str = "local", jobs: int = 1,
 
 def sweep(spec: Spec, out: Path, engine: str = "local", jobs: int = 1,
           scheduler: str | None = None, resume: bool = False, keep_runs: bool = False,
-          log=sys.stderr) -> SweepOutcome:
+          log=None) -> SweepOutcome:
     """Runs every run of `spec` not yet in OUT/results.csv, appending rows as they finish."""
+    log = log or sys.stderr
     if engine == "dask":
         require_dask()
     out.mkdir(parents=True, exist_ok=True)

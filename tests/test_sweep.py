@@ -114,6 +114,24 @@ axes:
 
 
 # ---------------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def local_rows(tmp_path_factory):
+    """SMALL on the local pool of two processes, uninterrupted: the reference table."""
+    tmp = tmp_path_factory.mktemp("local")
+    assert main(["sweep", _spec(tmp, SMALL), "--jobs", "2", "--out", str(tmp / "out")]) == 0
+    rows = _rows(tmp / "out/results.csv")
+    _check_physics(rows)
+    return rows
+
+
+def _same_runs(rows, reference):
+    """The same runs, bit for bit (floats are written with repr), but for the wall time."""
+    assert len(rows) == len(reference)
+    for a, b in zip(rows, reference):
+        assert {k: v for k, v in a.items() if k != "wall_time_s"} == \
+            {k: v for k, v in b.items() if k != "wall_time_s"}
+
+
 def _check_physics(rows):
     assert len(rows) == 4
     for r in rows:
@@ -130,7 +148,7 @@ def _wait_for_file(path: Path, proc, timeout=60.0):
         time.sleep(0.2)
 
 
-def test_dask_scheduler_and_two_workers_give_the_local_table(tmp_path, capsys):
+def test_dask_scheduler_and_two_workers_give_the_local_table(tmp_path, capsys, local_rows):
     """A scheduler and two single-thread workers as separate processes on 127.0.0.1 (ports
     chosen by the OS), the sweep sent with --scheduler; then the same SPEC on the local pool."""
     spec = _spec(tmp_path, SMALL)
@@ -164,18 +182,11 @@ def test_dask_scheduler_and_two_workers_give_the_local_table(tmp_path, capsys):
             p.terminate()
         for p in procs:
             p.wait(timeout=30)
-    code = main(["sweep", spec, "--jobs", "2", "--out", str(tmp_path / "local")])
-    assert code == 0, capsys.readouterr().err
-    dask_rows, local_rows = _rows(tmp_path / "dask/results.csv"), _rows(
-        tmp_path / "local/results.csv")
-    _check_physics(local_rows)
-    for a, b in zip(dask_rows, local_rows):
-        a.pop("wall_time_s")
-        b.pop("wall_time_s")
-        assert a == b  # the same runs, bit for bit (floats written with repr)
+    _same_runs(_rows(tmp_path / "dask/results.csv"), local_rows)
 
 
-def test_killed_sweep_resumes_without_rerun_duplicate_or_half_row(tmp_path, capsys):
+def test_killed_sweep_resumes_without_rerun_duplicate_or_half_row(tmp_path, capsys,
+                                                                  local_rows):
     spec = _spec(tmp_path, SMALL)
     out = tmp_path / "out"
     table = out / "results.csv"
@@ -205,8 +216,7 @@ def test_killed_sweep_resumes_without_rerun_duplicate_or_half_row(tmp_path, caps
     after = table.read_text()
     assert after.startswith(before)  # the finished rows are kept as they were, not rerun
     rows = _rows(table)
-    _check_physics(rows)
-    assert sorted(r["index"] for r in rows) == [0, 1, 2, 3]
+    _same_runs(rows, local_rows)  # every run once, as an uninterrupted sweep gives it
     assert len({r["hash"] for r in rows}) == 4
     assert after.endswith("\n") and after.count("\n") == 5
     # Run again: nothing left to do, nothing appended.
