@@ -584,8 +584,9 @@ METRICS = (
     "res_eq24_m2", "res_qdot_rad_s", "settling_time_s", "rest_time_s",
     "max_force_angle_deg", "max_force_angle_after_10ms_deg", "friction_cone_deg",
     "fc1_N", "fc2_N", "dx1_m", "dx2_m", "alpha_deg", "phi0_deg", "rel_orientation_deg",
-    "gamma_s_deg", "beta1_deg", "beta2_deg", "eq27_error_deg", "wall_time_s",
+    "gamma_s_deg", "beta1_deg", "beta2_deg", "eq27_error_deg", "wall_time_s", "cpu_time_s",
 )
+TIMING = ("wall_time_s", "cpu_time_s")  # the only columns that differ between repeats
 STATUS_ERROR = "error"
 
 
@@ -672,7 +673,7 @@ def execute(task: dict) -> dict:
     from .scenario import parse_scenario
     from .sim import simulate
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     base = {"index": task["index"], "hash": task["hash"], "seed": task.get("seed", "")}
     try:
         s = parse_scenario(task["yaml"], f"run {task['index']}")
@@ -684,18 +685,33 @@ def execute(task: dict) -> dict:
             kwargs = {"meshcat": start_meshcat(),
                       "html": str(Path(task["keep"]) / "recording.html")}
         result = simulate(s, **kwargs)
-        row = row_from_result(result)
+        try:
+            row = row_from_result(result)
+        except Exception as e:  # e.g. a run that diverged at its first step: keep its status
+            first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+            row = {"status": result.status if result.status != "ok" else STATUS_ERROR,
+                   "message": f"{result.status_message} (no metrics: {first})".strip(),
+                   "status_time_s": result.status_time}
         if task.get("keep"):
             result.save(task["keep"])
     except Exception as e:  # a row, never an aborted sweep
         first = str(e).strip().splitlines()[0] if str(e).strip() else ""
         row = {"status": STATUS_ERROR, "message": f"{type(e).__name__}: {first}"}
-    row["wall_time_s"] = time.perf_counter() - t0
+    # CPU time of this process: the cost of a run, whatever else shares the machine.
+    row["wall_time_s"], row["cpu_time_s"] = time.perf_counter() - t0, time.process_time() - c0
     return {**base, **row}
 
 
 # ----------------------------------------------------------------------------------------------
 # Engines
+
+
+def _ignore_sigint() -> None:
+    """Pool workers leave Ctrl-C to the parent, which stops them (a run interrupted in a worker
+    would otherwise come back as a row with status 'interrupted')."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _local_results(tasks: list[dict], jobs: int) -> Iterator[dict]:
@@ -705,7 +721,8 @@ def _local_results(tasks: list[dict], jobs: int) -> Iterator[dict]:
 
     # A fresh worker every 50 runs: pydrake 1.51 does not free Python LeafSystems.
     pool = ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn"),
-                               max_tasks_per_child=50)
+                               max_tasks_per_child=50, initializer=_ignore_sigint)
+    finished = False
     try:
         pending = {pool.submit(execute, t): t for t in tasks}
         while pending:
@@ -718,8 +735,12 @@ def _local_results(tasks: list[dict], jobs: int) -> Iterator[dict]:
                     raise EngineError(
                         f"a worker process died (run {task['index']} or one beside it); the "
                         "finished runs are in the table: rerun with --resume") from None
+        finished = True
     finally:
-        pool.shutdown(wait=False, cancel_futures=True)
+        if not finished:  # Ctrl-C or an error here: stop the runs under way, now
+            for p in list((getattr(pool, "_processes", None) or {}).values()):
+                p.terminate()
+        pool.shutdown(wait=finished, cancel_futures=True)
 
 
 def require_dask() -> None:
@@ -969,6 +990,8 @@ def sweep(spec: Spec, out: Path, engine: str = "local", jobs: int = 1,
 
     def on_row(row):
         nonlocal failed
+        if row["status"] == "interrupted":  # not a result: --resume runs it again
+            return
         failed += row["status"] != "ok"
         table.append({**row, **by_hash[row["hash"]].values})
 

@@ -18,7 +18,7 @@ import pytest
 
 from drake_pinch.cli import main
 from drake_pinch.scenario import ScenarioError, load_scenario
-from drake_pinch.sweep import get_field, load_spec, read_table, set_field
+from drake_pinch.sweep import TIMING, get_field, load_spec, read_table, set_field
 
 SMALL = """
 name: small
@@ -125,11 +125,11 @@ def local_rows(tmp_path_factory):
 
 
 def _same_runs(rows, reference):
-    """The same runs, bit for bit (floats are written with repr), but for the wall time."""
+    """The same runs, bit for bit (floats are written with repr), but for the timings."""
     assert len(rows) == len(reference)
     for a, b in zip(rows, reference):
-        assert {k: v for k, v in a.items() if k != "wall_time_s"} == \
-            {k: v for k, v in b.items() if k != "wall_time_s"}
+        assert {k: v for k, v in a.items() if k not in TIMING} == \
+            {k: v for k, v in b.items() if k not in TIMING}
 
 
 def _check_physics(rows):

@@ -88,6 +88,10 @@ def roa(out: Path, rows: list[dict]) -> list[Path]:
         ax.set_xlabel("initial contact height difference h1 − h2 [mm]")
         ax.set_ylabel("initial relative orientation φ2(0) − φ1(0) [deg]")
         n_start, n_conv = int(starts.sum()), int(conv.sum())
+        if n_start and n_conv == n_start:
+            ax.text(0.98, 0.98, "no boundary in this range:\nevery reachable start converges",
+                    transform=ax.transAxes, ha="right", va="top", fontsize=8,
+                    bbox={"fc": "white", "ec": "0.5"})
         ax.set_title(f"{shape}: {n_conv} of {n_start} reachable starts reach a static grasp")
         paths.append(_save(fig, out / f"roa_{shape}.png"))
         failed = [r for r in sub if r["status"] != "error" and not _static(r)]
