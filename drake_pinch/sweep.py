@@ -714,14 +714,27 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
+RUNS_PER_POOL = 50  # per worker: a fresh pool after that many runs (see _local_results)
+
+
 def _local_results(tasks: list[dict], jobs: int) -> Iterator[dict]:
+    """A spawn-context process pool of `jobs` workers. pydrake 1.51 does not free Python
+    LeafSystems, so a worker's memory grows with each run: the tasks go in batches of
+    RUNS_PER_POOL per worker, each on a fresh pool. (ProcessPoolExecutor's own
+    max_tasks_per_child hangs on Python 3.11 once every worker has retired at the same time:
+    no replacement is started.)"""
+    size = RUNS_PER_POOL * jobs
+    for k in range(0, len(tasks), size):
+        yield from _pool_results(tasks[k:k + size], jobs)
+
+
+def _pool_results(tasks: list[dict], jobs: int) -> Iterator[dict]:
     import multiprocessing as mp
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
     from concurrent.futures.process import BrokenProcessPool
 
-    # A fresh worker every 50 runs: pydrake 1.51 does not free Python LeafSystems.
-    pool = ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn"),
-                               max_tasks_per_child=50, initializer=_ignore_sigint)
+    pool = ProcessPoolExecutor(max_workers=min(jobs, len(tasks)),
+                               mp_context=mp.get_context("spawn"), initializer=_ignore_sigint)
     finished = False
     try:
         pending = {pool.submit(execute, t): t for t in tasks}

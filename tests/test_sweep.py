@@ -16,6 +16,7 @@ from pathlib import Path
 
 import pytest
 
+import drake_pinch.sweep as sweep_module
 from drake_pinch.cli import main
 from drake_pinch.scenario import ScenarioError, load_scenario
 from drake_pinch.sweep import TIMING, get_field, load_spec, read_table, set_field
@@ -186,7 +187,7 @@ def test_dask_scheduler_and_two_workers_give_the_local_table(tmp_path, capsys, l
 
 
 def test_killed_sweep_resumes_without_rerun_duplicate_or_half_row(tmp_path, capsys,
-                                                                  local_rows):
+                                                                  local_rows, monkeypatch):
     spec = _spec(tmp_path, SMALL)
     out = tmp_path / "out"
     table = out / "results.csv"
@@ -209,6 +210,8 @@ def test_killed_sweep_resumes_without_rerun_duplicate_or_half_row(tmp_path, caps
     # A kill in the middle of a write leaves half a line: add one, as such a kill would.
     with open(table, "a") as fh:
         fh.write(finished[0][: len(finished[0]) // 2])
+    # One run per pool here: the resumed runs also go through the pool recycling.
+    monkeypatch.setattr(sweep_module, "RUNS_PER_POOL", 1)
     code = main(["sweep", spec, "--resume", "--jobs", "1", "--out", str(out)])
     err = capsys.readouterr().err
     assert code == 0, err
