@@ -154,6 +154,12 @@ def cmd_sweep(args) -> int:
         return _fail(str(e))
     out = Path(args.out) if args.out else Path("runs") / f"sweep-{spec.name}"
     jobs = args.jobs or max(1, os.cpu_count() or 1)
+    import signal
+
+    def _terminate(signum, frame):  # kill/SIGTERM: stop the workers as Ctrl-C does
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, _terminate)
     try:
         outcome = sweep(spec, out, engine=args.engine, jobs=jobs, scheduler=args.scheduler,
                         resume=args.resume, keep_runs=args.keep_runs)
@@ -161,6 +167,9 @@ def cmd_sweep(args) -> int:
         return _fail(str(e))
     except OSError as e:
         return _fail(f"--out '{out}' cannot be used as an output folder: {e}")
+    except KeyboardInterrupt:
+        return _fail(f"interrupted: the finished runs are in {out / 'results.csv'}; rerun "
+                     "with --resume to continue", EXIT_RUN_FAILED)
     print(f"{outcome.ran} runs in {outcome.wall_s:.1f} s ({outcome.failed} not ok), "
           f"{outcome.skipped} already done; table: {outcome.table}")
     if spec.study:

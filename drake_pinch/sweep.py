@@ -880,6 +880,8 @@ class Table:
                 os.fsync(fh.fileno())
             data = data[:cut]
         lines = list(csv.reader(io.StringIO(data.decode())))
+        if lines and lines[0] != self.columns and sorted(lines[0]) == sorted(self.columns):
+            self.columns = lines[0]  # the same axes in another order: keep the table's
         if not lines or lines[0] != self.columns:
             raise SpecError(f"{self.path} holds another sweep's table (its columns differ from "
                             "this SPEC's); choose another --out")

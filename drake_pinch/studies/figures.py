@@ -196,6 +196,18 @@ def robustness(out: Path, rows: list[dict]) -> list[Path]:
     return [*paths, out / "summary.md"]
 
 
+def _edges(centres, log: bool = False) -> np.ndarray:
+    """Cell edges around sorted centres: midpoints (geometric ones on a log axis)."""
+    c = np.log(centres) if log else np.asarray(centres, dtype=float)
+    if len(c) == 1:
+        e = np.array([c[0] - 0.5, c[0] + 0.5]) if not log else np.array([c[0] - 0.2,
+                                                                          c[0] + 0.2])
+    else:
+        mid = (c[1:] + c[:-1]) / 2
+        e = np.r_[2 * c[0] - mid[0], mid, 2 * c[-1] - mid[-1]]
+    return np.exp(e) if log else e
+
+
 # ---------------------------------------------------------------------------------------------
 def gains(out: Path, rows: list[dict]) -> list[Path]:
     kv = sorted({r["controller.k_v"] for r in rows})
@@ -216,13 +228,15 @@ def gains(out: Path, rows: list[dict]) -> list[Path]:
         fig = Figure(figsize=(6.6, 5.0), layout="constrained")
         ax = fig.add_subplot()
         ax.set_facecolor("tab:red")
-        mesh = ax.pcolormesh(kv, fd, np.ma.masked_invalid(M), cmap=cmap, shading="nearest")
+        mesh = ax.pcolormesh(_edges(kv, log=True), _edges(fd), np.ma.masked_invalid(M),
+                             cmap=cmap)
         fig.colorbar(mesh, ax=ax, label=label)
         for i in range(len(fd)):
             for j in range(len(kv)):
                 if np.isfinite(M[i, j]):
+                    light = mesh.norm(M[i, j]) > 0.6  # the colour maps end light
                     ax.text(kv[j], fd[i], f"{M[i, j]:.2g}", ha="center", va="center",
-                            fontsize=7, color="w")
+                            fontsize=7, color="k" if light else "w")
         ax.set_xscale("log")
         ax.plot(0.005, 4.0, marker="*", ms=14, mfc="gold", mec="k", ls="none",
                 label="the paper's gains")

@@ -4,7 +4,8 @@
 # contact height difference h1 - h2 (zipped: h1 = -h2) and the initial relative orientation
 # phi2(0) - phi1(0) (zipped with phi1(0) = -(phi2(0) - phi1(0))/2, the paper's symmetric split),
 # on the parallel object and the half-disk, with gamma_s = 0. 2 x 13 x 16 = 416 hydroelastic
-# runs of 3 s: the parallel object rests after ~1 s from the paper's start.
+# runs of 3 s: the parallel object rests after ~1 s from the paper's start. The object is the
+# last axis, so that a sweep cut short holds both objects at the same starts.
 name: roa
 study: roa
 description: "region of attraction: contact height difference x initial relative orientation"
@@ -14,10 +15,10 @@ set:
   simulation.duration: 3.0
   controller.gamma.gamma_deg: 0.0
 axes:
-  - {path: object.shape, values: [parallel, halfdisk]}
   - zip:
       - {path: "initial.contact_heights[0]", linspace: {start: -0.012, stop: 0.012, num: 13}}
       - {path: "initial.contact_heights[1]", linspace: {start: 0.012, stop: -0.012, num: 13}}
   - zip:
       - {path: initial.relative_orientation_deg, linspace: {start: 25.0, stop: 175.0, num: 16}}
       - {path: initial.phi1_deg, linspace: {start: -12.5, stop: -87.5, num: 16}}
+  - {path: object.shape, values: [parallel, halfdisk]}
