@@ -31,7 +31,14 @@ diagram, so nothing of pydrake is pickled. A run's input hash is the SHA-256 of 
 its seed, for sampled axes). Rows are appended to ``results.csv`` as runs finish (one write,
 flush and fsync per row); ``resume`` skips every hash already in the table and drops a last line
 cut short by a kill. Runs that raise, diverge or lose the grasp are rows with their status and
-message; they never stop the sweep.
+message; they never stop the sweep. The ``index`` column is the run's place in the SPEC that
+ran it; a row is identified by its hash (a resumed SPEC may list the same axes in another
+order, and then numbers its new runs its own way).
+
+The table is CSV only. Parquet (pyarrow, a ~40 MB wheel) was left out: a Parquet file is
+written whole, so it cannot take the one-fsync'ed-row-per-finished-run appends that make a
+killed sweep lose nothing, and a sweep's table (10⁴ rows × ~40 columns is a few MB) reads in
+well under a second as CSV. ``pandas.read_csv(p).to_parquet(q)`` converts one when wanted.
 """
 
 from __future__ import annotations

@@ -176,7 +176,7 @@ def test_dask_scheduler_and_two_workers_give_the_local_table(tmp_path, capsys, l
             c.wait_for_workers(2, timeout=60)
             assert len(c.scheduler_info()["workers"]) == 2
         code = main(["sweep", spec, "--engine", "dask", "--scheduler", address,
-                     "--out", str(tmp_path / "dask")])
+                     "--out", str(tmp_path / "dask"), "--keep-runs"])
         assert code == 0, capsys.readouterr().err
     finally:
         for p in procs[::-1]:
@@ -184,6 +184,13 @@ def test_dask_scheduler_and_two_workers_give_the_local_table(tmp_path, capsys, l
         for p in procs:
             p.wait(timeout=30)
     _same_runs(_rows(tmp_path / "dask/results.csv"), local_rows)
+    # --keep-runs: each worker saved its run's Result beside the table.
+    from drake_pinch.result import Result
+
+    kept = sorted((tmp_path / "dask/runs").glob("*/result.npz"))
+    assert len(kept) == 4
+    r = Result.load(kept[0].parent)
+    assert r.status == "ok" and abs(r.t[-1] - 1.0) < 1e-9
 
 
 def test_killed_sweep_resumes_without_rerun_duplicate_or_half_row(tmp_path, capsys,
