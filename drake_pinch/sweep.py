@@ -5,6 +5,7 @@ A SPEC is a YAML file::
 
     name: my-sweep                      # names the default output folder
     description: what it asks           # optional
+    study: roa                          # optional: also draw that study's maps (its axes)
     base: paper-parallel                # a preset, or a scenario file (relative to the SPEC)
     set:                                # optional: fields every run shares
       simulation.duration: 2.0
@@ -522,6 +523,9 @@ def load_spec(source: str | Path, text: str | None = None) -> Spec:
         paths += ps
         axes.append(pts)
     study = raw.get("study")
+    if study is not None and study not in study_names():
+        raise SpecError(f"{where}: study '{study}' has no figures; studies: "
+                        f"{', '.join(study_names())} (or leave 'study' out)")
     spec = Spec(name=name, description=str(raw.get("description") or ""), base=base,
                 fixed=dict(fixed), axes=axes, paths=paths, study=study, source=text)
     _make_runs(spec, where)
