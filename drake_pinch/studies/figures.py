@@ -57,7 +57,9 @@ def roa(out: Path, rows: list[dict]) -> list[Path]:
                            * 1e3, 6) for r in sub})
         rel = sorted({r["initial.relative_orientation_deg"] for r in sub})
         T = np.full((len(rel), len(dh)), np.nan)  # time to rest
-        C = np.full((len(rel), len(dh)), np.nan)  # 0 no start, 1 not static, 2 static
+        # 0 no start, 1 grasp lost or diverged, 2 holding at the end but not yet at rest,
+        # 3 static grasp
+        C = np.full((len(rel), len(dh)), np.nan)
         for r in sub:
             i = rel.index(r["initial.relative_orientation_deg"])
             j = dh.index(round((r["initial.contact_heights[0]"]
@@ -65,54 +67,69 @@ def roa(out: Path, rows: list[dict]) -> list[Path]:
             if r["status"] == "error":
                 C[i, j] = 0
             elif _static(r):
-                C[i, j], T[i, j] = 2, r["rest_time_s"]
+                C[i, j], T[i, j] = 3, r["rest_time_s"]
             else:
-                C[i, j] = 1
-        fig = Figure(figsize=(7.0, 5.2), layout="constrained")
+                C[i, j] = 2 if r["status"] == "ok" else 1
+        fig = Figure(figsize=(7.0, 5.4), layout="constrained")
         ax = fig.add_subplot()
         x, y = np.array(dh), np.array(rel)
-        cat = ListedColormap(["0.82", "tab:red", "white"])
-        ax.pcolormesh(x, y, C, cmap=cat, vmin=-0.5, vmax=2.5, shading="nearest")
+        cat = ListedColormap(["0.82", "tab:red", "tab:orange", "white"])
+        ax.pcolormesh(x, y, C, cmap=cat, vmin=-0.5, vmax=3.5, shading="nearest")
         Tm = np.ma.masked_invalid(T)
-        mesh = ax.pcolormesh(x, y, Tm, cmap="viridis", shading="nearest")
-        fig.colorbar(mesh, ax=ax, label="time to a static grasp [s]")
+        if Tm.count():
+            mesh = ax.pcolormesh(x, y, Tm, cmap="viridis", shading="nearest")
+            fig.colorbar(mesh, ax=ax, label="time to a static grasp [s]")
         starts = C > 0
-        conv = C == 2
-        if starts.any() and (~conv & starts).any() and conv.any():
-            ax.contour(x, y, conv.astype(float), levels=[0.5], colors="k", linewidths=1.5)
+        held = C >= 2  # the grasp holds to the end of the run
+        if held.any() and (starts & ~held).any():
+            ax.contour(x, y, held.astype(float), levels=[0.5], colors="k", linewidths=1.5)
         ax.plot(*PAPER_START, marker="*", ms=16, mfc="gold", mec="k", ls="none",
                 label="paper's start")
         ax.plot([], [], "s", color="0.82", label="no start: fingers cannot reach it")
-        ax.plot([], [], "s", color="tab:red", label="no static grasp in the run")
-        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=3, fontsize=8)
+        ax.plot([], [], "s", color="tab:red", label="grasp lost or diverged")
+        ax.plot([], [], "s", color="tab:orange", label="holding, not yet at rest at the end")
+        if np.isnan(C).any():
+            ax.plot([], [], "s", mfc="white", mec="0.5", label="not run (sweep incomplete)")
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2, fontsize=8)
         ax.set_xlabel("initial contact height difference h1 − h2 [mm]")
         ax.set_ylabel("initial relative orientation φ2(0) − φ1(0) [deg]")
-        n_start, n_conv = int(starts.sum()), int(conv.sum())
-        if n_start and n_conv == n_start:
-            ax.text(0.98, 0.98, "no boundary in this range:\nevery reachable start converges",
-                    transform=ax.transAxes, ha="right", va="top", fontsize=8,
+        n_start, n_conv = int(starts.sum()), int((C == 3).sum())
+        n_moving, n_lost = int((C == 2).sum()), int((C == 1).sum())
+        if n_start and not n_lost:
+            ax.text(0.98, 0.98, "no boundary in this range:\nno reachable start loses the "
+                    "grasp", transform=ax.transAxes, ha="right", va="top", fontsize=8,
                     bbox={"fc": "white", "ec": "0.5"})
-        ax.set_title(f"{shape}: {n_conv} of {n_start} reachable starts reach a static grasp")
+        ax.set_title(f"{shape}: of {n_start} reachable starts, {n_conv} static, "
+                     f"{n_moving} still moving, {n_lost} lost")
         paths.append(_save(fig, out / f"roa_{shape}.png"))
-        failed = [r for r in sub if r["status"] != "error" and not _static(r)]
         strict = [r for r in sub if r["settling_time_s"] is not None]
         times = T[np.isfinite(T)]
-        summary.append([shape, len(sub), n_start, n_conv, len(failed), len(strict),
+        summary.append([shape, len(sub), n_start, n_conv, n_moving, n_lost, len(strict),
                         _fmt(times.min() if times.size else None),
                         _fmt(times.max() if times.size else None)])
+        if np.isnan(C).any():
+            md.append(f"- **{shape}**: {int(np.isnan(C).sum())} starts of the grid are not in "
+                      "the table yet (rerun with --resume to finish the sweep).")
         if n_start == 0:
             verdict = "no start in the range could be set up"
-        elif not failed:
-            verdict = ("no boundary found in the range: every start the fingers can reach "
-                       "ends in a static grasp; the map's edge is the fingers' reach")
+        elif not n_lost:
+            verdict = ("no boundary found in the range: no start the fingers can reach loses "
+                       "the grasp; the map's edge is the fingers' reach")
         else:
-            worst = ", ".join(sorted({r["status"] for r in failed}))
-            verdict = (f"{len(failed)} reachable starts do not end in a static grasp "
-                       f"({worst}); the black line is the region's boundary")
+            verdict = (f"{n_lost} reachable starts lose the grasp or diverge; the black line "
+                       "is the boundary of the starts that hold")
+        if n_moving:
+            verdict += (f". {n_moving} starts still hold the object at the end of the run but "
+                        "have not come to rest (joint speeds above the report's tolerance): "
+                        "a longer simulation.duration tells whether they settle")
         md.append(f"- **{shape}**: {verdict}.")
-    md += ["", *_table(["object", "runs", "reachable starts", "static grasp",
-                        "not static", "all Section 4 relations (settled)",
+    md += ["", *_table(["object", "runs", "reachable starts", "static grasp", "still moving",
+                        "lost or diverged", "settled (every relation of Section 4)",
                         "fastest [s]", "slowest [s]"], summary), "",
+           "Static grasp: joints and object at rest, both f_c at f_d, from the time shown "
+           "to the end (`rest_time_s`). Settled: every relation of the equilibrium report "
+           "within its tolerance (`settling_time_s`; that report checks the joints' speed, "
+           "not the object's).", "",
            "Maps: " + ", ".join(f"`{p.name}`" for p in paths), ""]
     (out / "summary.md").write_text("\n".join(md))
     return [*paths, out / "summary.md"]
