@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
+import numpy as np
 import yaml
 from pydrake.common.yaml import yaml_load_data, yaml_load_typed
 from pydrake.multibody.plant import MultibodyPlantConfig
@@ -588,16 +589,93 @@ def _names_of(obj) -> list[str]:
     return [f.name for f in getattr(type(obj), "__fields__", ())]  # Drake's config classes
 
 
+_FLOAT_TEXT = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
+
+
+def _yaml11_float(v):
+    """YAML 1.1 (PyYAML, under pydrake's loader) reads 1.0e5 as a string: take it as 1.0e5."""
+    return float(v) if isinstance(v, str) and _FLOAT_TEXT.match(v.strip()) else v
+
+
+def _type_name(tp) -> str:
+    if tp is float:
+        return "a number"
+    if tp is int:
+        return "an integer"
+    if tp is str:
+        return "a string"
+    if tp is bool:
+        return "true or false"
+    origin, args = typing.get_origin(tp), typing.get_args(tp)
+    if origin is list:
+        return f"a list of {_type_name(args[0]).removeprefix('a ').removeprefix('an ')}s"
+    if origin in (typing.Union, types.UnionType):
+        return " or ".join("null" if a is type(None) else _type_name(a) for a in args)
+    return getattr(tp, "__name__", str(tp))
+
+
+def _coerce(value, tp, where: str):
+    """`value` as type `tp` (float, int, str, bool, list[...], X | None), or ScenarioError."""
+
+    def bad():
+        return ScenarioError(f"{where} must be {_type_name(tp)}, got {value!r} "
+                             f"({type(value).__name__})")
+
+    origin, args = typing.get_origin(tp), typing.get_args(tp)
+    if origin in (typing.Union, types.UnionType):
+        if value is None and type(None) in args:
+            return None
+        for a in args:
+            if a is type(None):
+                continue
+            try:
+                return _coerce(value, a, where)
+            except ScenarioError:
+                pass
+        raise bad()
+    if tp is float:
+        value = _yaml11_float(value)
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.floating,
+                                                             np.integer)):
+            raise bad()
+        return float(value)
+    if tp is int:
+        if isinstance(value, bool):
+            raise bad()
+        if isinstance(value, (int, np.integer)):
+            return int(value)
+        if isinstance(value, (float, np.floating)) and float(value).is_integer():
+            return int(value)
+        raise bad()
+    if tp is str:
+        if not isinstance(value, str):
+            raise bad()
+        return value
+    if tp is bool:
+        if not isinstance(value, (bool, np.bool_)):
+            raise bad()
+        return bool(value)
+    if origin is list:
+        if isinstance(value, np.ndarray):
+            value = value.tolist()
+        if not isinstance(value, (list, tuple)):
+            raise bad()
+        return [_coerce(v, args[0], f"{where}[{k}]") for k, v in enumerate(value)]
+    raise ScenarioError(f"{where} cannot be set this way (type {_type_name(tp)})")
+
+
 def set_field(scenario: Scenario, path: str, value) -> Scenario:
     """Sets one field of `scenario` (in place) by its dotted path, e.g. ``controller.f_d``,
-    ``initial.contact_heights[0]`` or ``simulation.plant.time_step``. The value is copied.
-    Does not validate (scenario_variant does).
+    ``initial.contact_heights[0]`` or ``simulation.plant.time_step``. The value is copied and,
+    in the dataclasses, converted to the field's declared type (an int where a float is
+    declared, a list of numbers for a list field) or refused. Does not validate
+    (scenario_variant does).
 
     Raises:
         ScenarioError: naming the path and the names (or indices) allowed where it went wrong.
     """
     tokens = _parse_path(path)
-    obj, where = scenario, ""
+    obj, where, tp = scenario, "", Scenario
     for k, token in enumerate(tokens):
         last = k == len(tokens) - 1
         if isinstance(token, int):
@@ -606,22 +684,29 @@ def set_field(scenario: Scenario, path: str, value) -> Scenario:
             if not -len(obj) <= token < len(obj):
                 raise ScenarioError(f"unknown field '{path}': '{where}' has {len(obj)} entries; "
                                     f"allowed indices: 0..{len(obj) - 1}")
+            args = typing.get_args(tp)
+            tp = args[0] if typing.get_origin(tp) is list and args else None
+            where += f"[{token}]"
             if last:
-                obj[token] = copy.deepcopy(value)
+                obj[token] = copy.deepcopy(value) if tp is None else _coerce(value, tp, where)
             else:
                 obj = obj[token]
-            where += f"[{token}]"
             continue
         names = _names_of(obj)
         if token not in names:
             here = f"'{where}'" if where else "a scenario"
             raise ScenarioError(f"unknown field '{path}': {here} has no field '{token}'; "
                                 f"allowed here: {', '.join(sorted(names)) or '(none)'}")
+        tp = typing.get_type_hints(type(obj)).get(token) if dataclasses.is_dataclass(obj) \
+            else None  # Drake's config classes: pybind converts (or refuses) on assignment
+        where = f"{where}.{token}" if where else token
         if last:
-            setattr(obj, token, copy.deepcopy(value))
+            if tp is None or dataclasses.is_dataclass(tp):
+                setattr(obj, token, copy.deepcopy(value))
+            else:
+                setattr(obj, token, _coerce(value, tp, where))
         else:
             obj = getattr(obj, token)
-        where = f"{where}.{token}" if where else token
     return scenario
 
 
