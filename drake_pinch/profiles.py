@@ -248,6 +248,15 @@ def profile_for(spec) -> Profile:
         return disk(spec.radius)
     if spec.shape == "polygon":
         return polygon(spec.vertices)
+    # 3-D objects (backend "prototype"): the section through the COM in the grasp plane.
+    if spec.shape == "cube":
+        return rectangle(spec.side, spec.side)
+    if spec.shape == "sphere":
+        return disk(spec.radius)
+    if spec.shape == "mesh":
+        from .proto_models import mesh_section
+
+        return polygon(mesh_section(spec.mesh))
     raise ValueError(f"object.shape '{spec.shape}' is unknown")
 
 

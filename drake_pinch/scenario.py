@@ -17,6 +17,10 @@ from .backends import backend_names
 from .profiles import profile_for
 
 SHAPES = ("parallel", "trapezoid", "halfdisk", "disk", "polygon")
+# 3-D objects of Section 7 (backend "prototype" only): a cube of side `side`, a sphere of
+# `radius`, a convex user mesh (`mesh`, a Wavefront .obj in metres).
+SHAPES_3D = ("cube", "sphere", "mesh")
+SHAPES = SHAPES + SHAPES_3D
 GAMMA_KINDS = ("constant", "transition")
 
 
@@ -61,6 +65,8 @@ class ObjectSpec:
     radius: float = 0.02  # m: halfdisk, disk
     side_angles_deg: list[float] = field(default_factory=lambda: [15.0, 10.0])  # trapezoid
     vertices: list[list[float]] = field(default_factory=list)  # polygon, CCW, m
+    side: float = 0.048  # m: cube (Table V, read as 0.048 m)
+    mesh: str = ""  # cube/sphere: unused; mesh: path of a convex .obj (m), COM at its centroid
 
 
 @dataclass
@@ -116,6 +122,60 @@ class Simulation:
 
 
 @dataclass
+class Hand:
+    """The prototype hand of Section 7 (backend ``prototype``; the planar backends ignore it).
+
+    Two 4-DOF fingers: joint 1 turns a finger out of the grasp plane (axis x of {P} at the
+    finger base), joints 2-4 are the planar flexion joints the controller drives (their masses,
+    lengths and spacing are ``fingers.*``, Table III). The grasp-plane frame {P} sits in the
+    world at `position` with roll-pitch-yaw `rpy_deg`; gravity is -9.81 m/s² along world z.
+
+    Default pose: the grasp plane horizontal, so gravity is normal to it (along -z of {P}).
+    The paper gives no picture of the set-up (Fig. 18 is missing from the text) but says the
+    first joints were held by a PD "keeping these joints stationary during the planar grasping
+    experiments", and attributes the remaining orientation error to "the tangential deformation
+    of the fingertips and the object weight" only. With the plane vertical, the uncompensated
+    link weights (116 g per finger, ~0.03-0.06 m lever: 0.03-0.07 N m) would be of the order
+    of the controller's own torques (f_d x ~0.1 m = 0.1 N m) and would dominate that error, a
+    cause the authors would have named; with the plane horizontal the link weight loads joint 1
+    (what the PD is there for) and the object weight loads the tips tangentially, which is the
+    paper's account. ``rpy_deg: [90, 0, 0]`` puts the plane vertical, fingers pointing up.
+    """
+
+    position: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # p_WP, m
+    rpy_deg: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # R_WP
+    gravity: bool = True  # False: no gravity on anything (the ablation)
+    # Table III "mass center": distance of each link's COM from its proximal joint, m.
+    com: list[float] = field(default_factory=lambda: [0.023, 0.035, 0.01])
+    # Square cross-section of each link (not in the paper; inertias are those of a solid box
+    # of length x width x width with the link's mass, about its COM), m.
+    link_widths: list[float] = field(default_factory=lambda: [0.016, 0.016, 0.016])
+    # The body between joint 1 and joint 2 (both at the finger base; not in Table III).
+    hub_mass: float = 0.01  # kg
+    joint1_kp: float = 0.9  # N m/rad, the paper's PD on joint 1
+    joint1_kd: float = 0.008  # N m s/rad
+    object_resolution_hint: float = 0.004  # m, rigid sphere / mesh tessellation
+
+
+@dataclass
+class Digital:
+    """The digital loop of the hardware (drake_pinch.digital), each part switched on alone.
+
+    Every part is off by default (the paper's idealised world of Sections 2-6).
+    """
+
+    sample_period: float = 0.0  # s; > 0: controller sampled with a zero-order hold (1e-3)
+    # s after each sample at which the torque is latched (read-compute-write); < sample_period.
+    compute_delay: float = 1e-4
+    encoder_resolution_deg: float = 0.0  # > 0: joint angles quantised (Table IV: 0.0167)
+    velocity_estimate: bool = False  # q̇ from the sampled angles (difference + low-pass)
+    velocity_cutoff_hz: float = 50.0  # first-order low-pass on the difference
+    torque_limit: float = 0.0  # N m per joint; > 0 saturates (Table IV: 0.257 x 5.4 = 1.388)
+    noise_deg: float = 0.0  # std of Gaussian noise on each sampled angle
+    seed: int = 0  # noise generator seed
+
+
+@dataclass
 class Scenario:
     name: str = "custom"
     description: str = ""
@@ -125,11 +185,13 @@ class Scenario:
     controller: Controller = field(default_factory=Controller)
     initial: Initial = field(default_factory=Initial)
     simulation: Simulation = field(default_factory=Simulation)
+    hand: Hand = field(default_factory=Hand)
+    digital: Digital = field(default_factory=Digital)
 
 
 # ----------------------------------------------------------------------------------------------
 _SECTIONS = {c.__name__: c for c in (Fingers, Tips, ObjectSpec, Gamma, Controller, Initial,
-                                     Simulation)}
+                                     Simulation, Hand, Digital)}
 
 
 def preset_names() -> list[str]:
@@ -282,7 +344,58 @@ def validate(s: Scenario) -> Scenario:
         )
     if m.time_step > 0.01:
         raise ScenarioError(f"simulation.time_step must be <= 0.01 s, got {m.time_step}")
+    _validate_hand_and_digital(s)
     return s
+
+
+def _finite(value, name: str) -> None:
+    if not (isinstance(value, (int, float)) and math.isfinite(value)):
+        raise ScenarioError(f"{name} must be a finite number, got {value!r}")
+
+
+def _validate_hand_and_digital(s: Scenario) -> None:
+    """The checks of the `hand` and `digital` sections and of the 3-D shapes."""
+    o, h, d = s.object, s.hand, s.digital
+    if o.shape in SHAPES_3D and s.simulation.backend != "prototype":
+        raise ScenarioError(
+            f"object.shape '{o.shape}' is 3-D: it needs simulation.backend 'prototype'")
+    if o.shape == "cube":
+        _positive(o.side, "object.side")
+    if o.shape == "mesh":
+        if not o.mesh.endswith(".obj"):
+            raise ScenarioError(f"object.mesh must name a .obj file, got {o.mesh!r}")
+        if not Path(o.mesh).is_file():
+            raise ScenarioError(f"object.mesh file '{o.mesh}' does not exist")
+    _list_of(h.position, 3, "hand.position")
+    _list_of(h.rpy_deg, 3, "hand.rpy_deg")
+    for name, vals in (("position", h.position), ("rpy_deg", h.rpy_deg)):
+        for i, v in enumerate(vals):
+            _finite(v, f"hand.{name}[{i}]")
+    _list_of(h.com, 3, "hand.com")
+    _list_of(h.link_widths, 3, "hand.link_widths")
+    for i, (c, L) in enumerate(zip(h.com, s.fingers.lengths)):
+        _positive(c, f"hand.com[{i}]")
+        if c >= L and s.simulation.backend == "prototype":  # only the prototype uses `hand`
+            raise ScenarioError(
+                f"hand.com[{i}] = {c} m must lie inside link {i + 1} (length {L} m)")
+        _positive(h.link_widths[i], f"hand.link_widths[{i}]")
+    for name in ("hub_mass", "joint1_kp", "joint1_kd", "object_resolution_hint"):
+        _positive(getattr(h, name), f"hand.{name}")
+    for name in ("sample_period", "compute_delay", "encoder_resolution_deg",
+                 "velocity_cutoff_hz", "torque_limit", "noise_deg"):
+        v = getattr(d, name)
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+            raise ScenarioError(f"digital.{name} must be a number >= 0, got {v!r}")
+    if d.sample_period > 0 and not d.compute_delay < d.sample_period:
+        raise ScenarioError(
+            f"digital.compute_delay ({d.compute_delay} s) must be shorter than "
+            f"digital.sample_period ({d.sample_period} s)")
+    if d.velocity_estimate and d.velocity_cutoff_hz <= 0:
+        raise ScenarioError("digital.velocity_cutoff_hz must be > 0 with velocity_estimate")
+    for name in ("velocity_estimate", "noise_deg"):
+        if getattr(d, name) and d.sample_period <= 0:
+            raise ScenarioError(
+                f"digital.{name} needs a sampled controller: set digital.sample_period > 0")
 
 
 def gamma_at(g: Gamma, t: float) -> float:

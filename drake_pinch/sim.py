@@ -13,6 +13,7 @@ from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, Tr
 
 from .backends import CONTACT_SIZE, Backend, PlantPorts, Sources, make_backend
 from .controller import PinchController
+from .digital import add_digital_loop
 from .gamma import gamma_trajectory
 from .initial import InitialState, finger_models, solve_initial_state
 from .result import Result
@@ -67,10 +68,11 @@ def build_diagram(scenario: Scenario, meshcat=None, gamma_source=None, fd_source
     controller = builder.AddSystem(PinchController(
         finger_models(s), s.tips.radius, s.controller.f_d, s.controller.k_v))
     controller.set_name("pinch_controller")
-    builder.Connect(ports.finger_state, controller.GetInputPort("finger_state"))
     torque = controller.GetOutputPort("torque")
     applied = controller.GetOutputPort("torque_without_damping") if backend.implicit_damping \
         else torque
+    measured, applied = add_digital_loop(builder, s, ports.finger_state, applied)
+    builder.Connect(measured, controller.GetInputPort("finger_state"))
     builder.Connect(applied, ports.torque_input)
     source = None
     gamma_source = _source_port(builder, gamma_source)

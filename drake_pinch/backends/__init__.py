@@ -14,6 +14,17 @@ Port contract (all vectors, SI units, frame {P}):
     contacts (14):     per tip i = 1, 2, CONTACT_FIELDS (7 numbers), tip 1 first
     torque input (6):  joint torques [u1; u2] for the joints of finger_state
 
+A 3-D plant (``prototype``) exports the planar ports as projections onto the grasp plane {P}
+(the Section 4 metrics then apply in that plane), plus optional 3-D ports (None elsewhere):
+    contacts_3d (18):   per tip [c (3), n (3), F (3)] in the world frame {W}: the contact
+        surface's centroid, the object's inward unit normal nearest the tip centre, and the
+        contact force on the object (c and F NaN / 0 out of contact), tip 1 first
+    object_pose_3d (13): [p_WCm (3), quaternion R_WO (w, x, y, z), ω_WO (3), v_WCm (3)]: the
+        object's COM, orientation, angular and COM velocity in {W}
+    held_joints (4):    [q1 of finger 1, q1 of finger 2, q̇1, q̇1]: the joints held by the
+        plant's own PD (not driven by the controller)
+    plane_pose:         X_WP, a RigidTransform (not a port): the grasp plane {P} in {W}
+
 Adding a plant: write ``backends/<name>.py`` with a Backend subclass and add one line to
 ``_REGISTRY`` below (or call :func:`register_backend` from your own code).
 """
@@ -44,6 +55,10 @@ class PlantPorts:
         scene_graph: the SceneGraph holding the bodies' geometry (drawn by Meshcat), or None.
         plant: the simulated MultibodyPlant, where the backend is one (its contact results feed
             Drake's ContactVisualizer), else None.
+        contacts_3d, object_pose_3d, held_joints: 3-D output ports (module docstring), or
+            None for a planar plant.
+        plane_pose: X_WP (pydrake RigidTransform) for a 3-D plant, None for a planar one
+            (whose {P} is the world frame).
     """
 
     torque_input: object
@@ -52,6 +67,10 @@ class PlantPorts:
     contacts: object
     scene_graph: object = None
     plant: object = None
+    contacts_3d: object = None
+    object_pose_3d: object = None
+    held_joints: object = None
+    plane_pose: object = None
 
 
 @dataclass
@@ -122,6 +141,7 @@ class Backend(ABC):
 _REGISTRY: dict[str, str] = {
     "hydroelastic": "drake_pinch.backends.hydroelastic:HydroelasticBackend",
     "rolling": "drake_pinch.backends.rolling:RollingBackend",
+    "prototype": "drake_pinch.backends.prototype:PrototypeBackend",
 }
 
 

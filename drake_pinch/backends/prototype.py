@@ -1,0 +1,348 @@
+"""Section 7's prototype hand in 3-D: a discrete (SAP) MultibodyPlant with gravity, two 4-DOF
+fingers with compliant-hydroelastic silicone tips and a free (6-DOF) rigid-hydroelastic object.
+
+The fingers and objects come from ``models/prototype/`` (drake_pinch.proto_models, which holds
+the readings of Tables III and V). The grasp-plane frame {P} is placed in the world by
+``hand.position`` / ``hand.rpy_deg`` (default: the plane horizontal, gravity along -z of {P};
+the reasons are in drake_pinch.scenario.Hand); finger 1's base is at the origin of {P}, finger
+2's at x = ``fingers.spacing``.
+
+Joints. The controller (the same PinchController as for the planar plants) drives joints 2-4
+of each finger. Joint 1 is held by the paper's PD (``hand.joint1_kp``, ``hand.joint1_kd``),
+applied implicitly by the plant: its actuator is PD-controlled towards q = 0, so SAP integrates
+it at the end of each step, as the hydroelastic backend does with the controller's damping. The
+controller's damping -k_v q̇ on joints 2-4 is implicit in the same way, unless the digital loop
+estimates the velocities (``digital.velocity_estimate``): the hardware damps with the estimate,
+so the full eq. (11) torque then goes through the loop and the plant adds no damping.
+
+Ports. The planar ports of the contract are the grasp-plane projections: finger_state holds
+joints 2-4, object_state the object's COM and yaw in {P}, contacts the Section 4 quantities from
+the in-plane components of the contact force and of the object's inward normal (the out-of-plane
+part, which carries the object's weight when the plane is horizontal, is left out). The 3-D
+ports (drake_pinch.backends.PlantPorts) carry the rest. Only the tips and the object have
+collision geometry, and tip-tip contact is filtered out, so only tip-object pairs are in contact.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.geometry import (
+    CollisionFilterDeclaration,
+    GeometrySet,
+    HydroelasticContactRepresentation,
+)
+from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import AddMultibodyPlant, ContactResults, MultibodyPlantConfig
+from pydrake.multibody.tree import PdControllerGains
+from pydrake.systems.framework import LeafSystem
+from pydrake.systems.primitives import ConstantVectorSource, MatrixGain
+
+from ..models import MODELS_DIR, PACKAGE
+from ..profiles import profile_for
+from ..proto_models import prototype_sources
+from . import CONTACT_SIZE, Backend, PlantPorts
+
+CONTACT3D_FIELDS = ("cx", "cy", "cz", "nx", "ny", "nz", "Fx", "Fy", "Fz")
+CONTACT3D_SIZE = len(CONTACT3D_FIELDS)
+
+
+def plane_pose(s) -> RigidTransform:
+    """X_WP, the grasp-plane frame {P} in the world (hand.position, hand.rpy_deg)."""
+    return RigidTransform(RollPitchYaw(np.radians(s.hand.rpy_deg)), np.asarray(s.hand.position))
+
+
+def _rot90(v):
+    return np.array([-v[1], v[0]])
+
+
+class _Geometry:
+    """Signed distance and outward normal of the object's exact shape, in its body frame."""
+
+    def __init__(self, spec):
+        self.shape = spec.shape
+        self.h = np.full(3, spec.side / 2) if spec.shape == "cube" else None
+        self.R = spec.radius
+        self.profile = profile_for(spec) if spec.shape == "mesh" else None
+
+    def query(self, p: np.ndarray) -> tuple[float, np.ndarray]:
+        if self.shape == "sphere":
+            d = float(np.linalg.norm(p))
+            return d - self.R, p / d
+        if self.shape == "cube":
+            q = np.abs(p) - self.h
+            if np.any(q > 0):
+                e = p - np.clip(p, -self.h, self.h)
+                d = float(np.linalg.norm(e))
+                return d, e / d
+            k = int(np.argmax(q))
+            n = np.zeros(3)
+            n[k] = np.sign(p[k]) or 1.0
+            return float(q[k]), n
+        # A user mesh: its outline in the grasp plane (a prism's exact section).
+        r = self.profile.query(p[:2])
+        return float(r.distance), np.array([r.normal[0], r.normal[1], 0.0])
+
+
+class ProtoObserver(LeafSystem):
+    """Plant outputs → the port contract (planar projections in {P}) and the 3-D ports."""
+
+    def __init__(self, backend, plant, fingers, obj_body, tip_bodies, tip_geoms, obj_geom):
+        super().__init__()
+        s = backend.scenario
+        nq = plant.num_positions()
+        idx = {}
+        for j in (1, 2, 3, 4):
+            joints = [plant.GetJointByName(f"joint{j}", m) for m in fingers]
+            idx[j] = ([jt.position_start() for jt in joints],
+                      [jt.velocity_start() for jt in joints])
+        q234 = [idx[j][0][i] for i in range(2) for j in (2, 3, 4)]
+        v234 = [idx[j][1][i] for i in range(2) for j in (2, 3, 4)]
+        self._finger_idx = np.array(q234 + [nq + v for v in v234], dtype=int)
+        self._held_idx = np.array(idx[1][0] + [nq + v for v in idx[1][1]], dtype=int)
+        self._obj = int(obj_body.index())
+        self._p_OCm = obj_body.default_com()
+        self._tips = [int(b.index()) for b in tip_bodies]
+        self._tip_geoms, self._obj_geom = list(tip_geoms), obj_geom
+        self._p_LT = np.array([0.0, s.fingers.lengths[2], 0.0])
+        self._r = s.tips.radius
+        self._geometry = _Geometry(s.object)
+        X_WP = plane_pose(s)
+        self._R_PW = X_WP.rotation().inverse().matrix()
+        self._X_PW = X_WP.inverse()
+        self._memo = None
+        self._x = self.DeclareVectorInputPort("plant_state", plant.num_multibody_states())
+        self._poses = self.DeclareAbstractInputPort(
+            "body_poses", plant.get_body_poses_output_port().Allocate())
+        self._vels = self.DeclareAbstractInputPort(
+            "body_velocities", plant.get_body_spatial_velocities_output_port().Allocate())
+        self._results = self.DeclareAbstractInputPort(
+            "contact_results", plant.get_contact_results_output_port().Allocate())
+        self.DeclareVectorOutputPort("finger_state", 12, self._calc_finger)
+        self.DeclareVectorOutputPort("object_state", 6, self._calc_object)
+        self.DeclareVectorOutputPort("contacts", 2 * CONTACT_SIZE, self._calc_contacts)
+        self.DeclareVectorOutputPort("contacts_3d", 2 * CONTACT3D_SIZE, self._calc_contacts_3d)
+        self.DeclareVectorOutputPort("object_pose_3d", 13, self._calc_pose_3d)
+        self.DeclareVectorOutputPort("held_joints", 4, self._calc_held)
+
+    def _calc_finger(self, context, out):
+        out.SetFromVector(self._x.Eval(context)[self._finger_idx])
+
+    def _calc_held(self, context, out):
+        out.SetFromVector(self._x.Eval(context)[self._held_idx])
+
+    def _com_W(self, context):
+        X_WO = self._poses.Eval(context)[self._obj]
+        V = self._vels.Eval(context)[self._obj]
+        R = X_WO.rotation().matrix()
+        p = X_WO.translation() + R @ self._p_OCm
+        v = V.translational() + np.cross(V.rotational(), R @ self._p_OCm)
+        return X_WO, p, v, V.rotational()
+
+    def _calc_object(self, context, out):
+        X_WO, p, v, w = self._com_W(context)
+        R_PO = self._R_PW @ X_WO.rotation().matrix()
+        p_P = self._X_PW.multiply(p)
+        v_P, w_P = self._R_PW @ v, self._R_PW @ w
+        out.SetFromVector([p_P[0], p_P[1], np.arctan2(R_PO[1, 0], R_PO[0, 0]),
+                           v_P[0], v_P[1], w_P[2]])
+
+    def _calc_pose_3d(self, context, out):
+        X_WO, p, v, w = self._com_W(context)
+        out.SetFromVector(np.concatenate([p, X_WO.rotation().ToQuaternion().wxyz(), w, v]))
+
+    def _both(self, context):
+        key = (context.get_time(), self._x.Eval(context).tobytes())
+        if self._memo is not None and self._memo[0] == key:
+            return self._memo[1]
+        results: ContactResults = self._results.Eval(context)
+        poses = self._poses.Eval(context)
+        X_WO = poses[self._obj]
+        R_WO = X_WO.rotation().matrix()
+        X_OW = X_WO.inverse()
+        planar = np.zeros(2 * CONTACT_SIZE)
+        spatial = np.full(2 * CONTACT3D_SIZE, np.nan)
+        n2s = []
+        for i, b in enumerate(self._tips):
+            p_WT = poses[b].multiply(self._p_LT)
+            d, n_O = self._geometry.query(X_OW.multiply(p_WT))
+            n_W = -(R_WO @ n_O)  # inward object normal
+            n_P = self._R_PW @ n_W
+            n2 = n_P[:2] / np.linalg.norm(n_P[:2])
+            n2s.append(n2)
+            planar[i * CONTACT_SIZE:(i + 1) * CONTACT_SIZE] = [0, 0, np.nan, np.nan, n2[0],
+                                                               n2[1], self._r - d]
+            spatial[i * CONTACT3D_SIZE + 3: i * CONTACT3D_SIZE + 9] = [*n_W, 0, 0, 0]
+        for k in range(results.num_hydroelastic_contacts()):
+            info = results.hydroelastic_contact_info(k)
+            surface = info.contact_surface()
+            ids = (surface.id_M(), surface.id_N())
+            if self._obj_geom not in ids:
+                continue
+            other = ids[1] if ids[0] == self._obj_geom else ids[0]
+            if other not in self._tip_geoms:
+                continue
+            i = self._tip_geoms.index(other)
+            F = info.F_Ac_W().translational()
+            F_obj = F if surface.id_M() == self._obj_geom else -F  # F_Ac_W acts on M's body
+            c_W = surface.centroid()
+            F_P = self._R_PW @ F_obj
+            c_P = self._X_PW.multiply(c_W)
+            n2 = n2s[i]
+            base = i * CONTACT_SIZE
+            planar[base: base + 4] = [F_P[:2] @ n2, F_P[:2] @ _rot90(n2), c_P[0], c_P[1]]
+            b3 = i * CONTACT3D_SIZE
+            spatial[b3: b3 + 3] = c_W
+            spatial[b3 + 6: b3 + 9] = F_obj
+        self._memo = (key, (planar, spatial))
+        return planar, spatial
+
+    def _calc_contacts(self, context, out):
+        out.SetFromVector(self._both(context)[0])
+
+    def _calc_contacts_3d(self, context, out):
+        out.SetFromVector(self._both(context)[1])
+
+
+class PrototypeBackend(Backend):
+    """Section 7's prototype hand (module docstring)."""
+
+    name = "prototype"
+    implicit_damping = True  # per instance: False with digital.velocity_estimate
+    # Section 4's world (gravity off, ideal sensing): the issue's 0.3° on the cube; 0.02 N;
+    # 1e-2 rad/s (the issue's bound on the joint speeds at the end of a hold).
+    tolerances = {"parallel_deg": 0.3, "parallel_deg_other": 0.3, "force_N": 0.02,
+                  "angle_deg": 0.3, "angle_deg_other": 0.3, "speed": 1e-2, "dx2": None}
+
+    def __init__(self, scenario):
+        super().__init__(scenario)
+        self.implicit_damping = not scenario.digital.velocity_estimate
+
+    def add_to(self, builder) -> PlantPorts:
+        s = self.scenario
+        config = MultibodyPlantConfig(time_step=s.simulation.time_step,
+                                      discrete_contact_approximation="sap",
+                                      contact_model="hydroelastic")
+        plant, scene_graph = AddMultibodyPlant(config, builder)
+        if not s.hand.gravity:
+            plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
+        X_WP = plane_pose(s)
+        sources = prototype_sources(s)
+        fingers = []
+        for i, x in enumerate((0.0, s.fingers.spacing)):
+            (inst,) = _load(plant, sources["finger"], f"finger{i + 1}")
+            plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base", inst),
+                             X_WP @ RigidTransform([x, 0.0, 0.0]))
+            fingers.append(inst)
+        (obj_inst,) = _load(plant, sources["object"], "")
+        obj_body = plant.GetBodyByName("object", obj_inst)
+        kd = s.controller.k_v if self.implicit_damping else 0.0
+        for inst in fingers:
+            plant.GetJointActuatorByName("joint1", inst).set_controller_gains(
+                PdControllerGains(p=s.hand.joint1_kp, d=s.hand.joint1_kd))
+            for j in (2, 3, 4):
+                plant.GetJointActuatorByName(f"joint{j}", inst).set_controller_gains(
+                    PdControllerGains(p=0.0, d=kd))
+        plant.Finalize()
+        # The six controller torques [u1; u2] into the eight actuators (joint 1 gets none: its
+        # PD is the plant's).
+        B = np.zeros((plant.num_actuated_dofs(), 6))
+        for i, inst in enumerate(fingers):
+            for j in (2, 3, 4):
+                act = plant.GetJointActuatorByName(f"joint{j}", inst)
+                B[act.input_start(), 3 * i + j - 2] = 1.0
+        select = builder.AddSystem(MatrixGain(B))
+        select.set_name("joints_2_to_4")
+        builder.Connect(select.get_output_port(), plant.get_actuation_input_port())
+        for inst in fingers:
+            size = plant.get_desired_state_input_port(inst).size()
+            zero = builder.AddSystem(ConstantVectorSource(np.zeros(size)))
+            builder.Connect(zero.get_output_port(), plant.get_desired_state_input_port(inst))
+
+        tip_bodies = [plant.GetBodyByName("link3", m) for m in fingers]
+        self._tip_geoms = [plant.GetCollisionGeometriesForBody(b)[0] for b in tip_bodies]
+        self._obj_geom = plant.GetCollisionGeometriesForBody(obj_body)[0]
+        scene_graph.collision_filter_manager().Apply(
+            CollisionFilterDeclaration().ExcludeWithin(GeometrySet(self._tip_geoms)))
+        obs = builder.AddSystem(ProtoObserver(self, plant, fingers, obj_body, tip_bodies,
+                                              self._tip_geoms, self._obj_geom))
+        obs.set_name("prototype_observer")
+        builder.Connect(plant.get_state_output_port(), obs.GetInputPort("plant_state"))
+        builder.Connect(plant.get_body_poses_output_port(), obs.GetInputPort("body_poses"))
+        builder.Connect(plant.get_body_spatial_velocities_output_port(),
+                        obs.GetInputPort("body_velocities"))
+        builder.Connect(plant.get_contact_results_output_port(),
+                        obs.GetInputPort("contact_results"))
+        self._plant, self._scene_graph = plant, scene_graph
+        self._fingers, self._obj_body, self._X_WP = fingers, obj_body, X_WP
+        self.ports = PlantPorts(
+            torque_input=select.get_input_port(),
+            finger_state=obs.GetOutputPort("finger_state"),
+            object_state=obs.GetOutputPort("object_state"),
+            contacts=obs.GetOutputPort("contacts"),
+            scene_graph=scene_graph,
+            plant=plant,
+            contacts_3d=obs.GetOutputPort("contacts_3d"),
+            object_pose_3d=obs.GetOutputPort("object_pose_3d"),
+            held_joints=obs.GetOutputPort("held_joints"),
+            plane_pose=X_WP,
+        )
+        return self.ports
+
+    def add_observers(self, builder, sources) -> dict:
+        p = self.ports
+        return {"contacts_3d": p.contacts_3d, "object_pose_3d": p.object_pose_3d,
+                "held_joints": p.held_joints}
+
+    def log_period(self, requested: float) -> float:
+        return max(requested, self.scenario.simulation.time_step)
+
+    def nominal_depth(self, force: float) -> float:
+        return float(np.sqrt(force / (np.pi * self.scenario.tips.hydroelastic_modulus)))
+
+    def set_state(self, root_context, q, v, xo, vo) -> None:
+        plant = self._plant
+        ctx = plant.GetMyMutableContextFromRoot(root_context)
+        for k, inst in enumerate(self._fingers):
+            plant.SetPositions(ctx, inst, np.concatenate([[0.0], q[3 * k: 3 * k + 3]]))
+            plant.SetVelocities(ctx, inst, np.concatenate([[0.0], v[3 * k: 3 * k + 3]]))
+        R_WP = self._X_WP.rotation()
+        R_WO = R_WP @ RotationMatrix.MakeZRotation(float(xo[2]))
+        p_WCm = self._X_WP.multiply(np.array([xo[0], xo[1], 0.0]))
+        p_WO = p_WCm - R_WO.matrix() @ self._obj_body.default_com()
+        plant.SetFreeBodyPose(ctx, self._obj_body, RigidTransform(R_WO, p_WO))
+        from pydrake.multibody.math import SpatialVelocity
+
+        w_W = R_WP.matrix() @ np.array([0.0, 0.0, vo[2]])
+        v_W = R_WP.matrix() @ np.array([vo[0], vo[1], 0.0])
+        v_Wo = v_W - np.cross(w_W, R_WO.matrix() @ self._obj_body.default_com())
+        plant.SetFreeBodySpatialVelocity(ctx, self._obj_body, SpatialVelocity(w_W, v_Wo))
+
+    def static_normal_forces(self, root_context, q, xo) -> tuple[float, float]:
+        self.set_state(root_context, q, np.zeros(6), xo, np.zeros(3))
+        sg_ctx = self._scene_graph.GetMyContextFromRoot(root_context)
+        query = self._scene_graph.get_query_output_port().Eval(sg_ctx)
+        R_PW = self._X_WP.rotation().inverse().matrix()
+        forces = [0.0, 0.0]
+        for surface in query.ComputeContactSurfaces(HydroelasticContactRepresentation.kPolygon):
+            ids = (surface.id_M(), surface.id_N())
+            if self._obj_geom not in ids:
+                continue
+            other = ids[1] if ids[0] == self._obj_geom else ids[0]
+            if other not in self._tip_geoms:
+                continue
+            e = surface.poly_e_MN()
+            total = np.zeros(3)
+            for f in range(surface.num_faces()):
+                total += surface.area(f) * e.EvaluateCartesian(f, surface.centroid(f)) \
+                    * surface.face_normal(f)
+            forces[self._tip_geoms.index(other)] = float(np.linalg.norm((R_PW @ total)[:2]))
+        return tuple(forces)
+
+
+def _load(plant, source: str, prefix: str):
+    parser = Parser(plant, prefix) if prefix else Parser(plant)
+    parser.package_map().Add(PACKAGE, str(MODELS_DIR))
+    if source.startswith("package://"):
+        return parser.AddModels(url=source)
+    return parser.AddModels(file_name=source)
