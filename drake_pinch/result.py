@@ -37,6 +37,9 @@ class Result:
     wall_time_s: float = 0.0
     initial_forces: list[float] = field(default_factory=list)
     summary: dict = field(default_factory=dict)
+    # Extra logged series of the backend (Backend.add_observers), e.g. the prototype's 3-D
+    # ports {name: (N, k) array}; not saved.
+    extras: dict = field(default_factory=dict)
 
     @property
     def backend(self) -> str:

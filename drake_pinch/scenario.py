@@ -130,20 +130,25 @@ class Hand:
     lengths and spacing are ``fingers.*``, Table III). The grasp-plane frame {P} sits in the
     world at `position` with roll-pitch-yaw `rpy_deg`; gravity is -9.81 m/s² along world z.
 
-    Default pose: the grasp plane horizontal, so gravity is normal to it (along -z of {P}).
-    The paper gives no picture of the set-up (Fig. 18 is missing from the text) but says the
-    first joints were held by a PD "keeping these joints stationary during the planar grasping
-    experiments", and attributes the remaining orientation error to "the tangential deformation
-    of the fingertips and the object weight" only. With the plane vertical, the uncompensated
-    link weights (116 g per finger, ~0.03-0.06 m lever: 0.03-0.07 N m) would be of the order
-    of the controller's own torques (f_d x ~0.1 m = 0.1 N m) and would dominate that error, a
-    cause the authors would have named; with the plane horizontal the link weight loads joint 1
-    (what the PD is there for) and the object weight loads the tips tangentially, which is the
-    paper's account. ``rpy_deg: [90, 0, 0]`` puts the plane vertical, fingers pointing up.
+    Default pose, rpy_deg = [-90, 0, 0]: the grasp plane vertical, the fingers pointing down
+    (y of {P} along gravity). The paper gives no picture of the set-up (Fig. 18 is missing
+    from the text), but it says the first joints were held by a PD (k_P = 0.9 N m/rad)
+    "keeping these joints stationary during the planar grasping experiments as validated by
+    the acquired results", and attributes the remaining orientation error to "the tangential
+    deformation of the fingertips and the object weight". Joint 1 can stay stationary under
+    so weak a PD only if gravity has no moment about its axis, which lies in the grasp plane:
+    gravity must lie in the grasp plane. Measured with the cube (docs/design.md, "Section 7"):
+    with the plane horizontal ([0, 0, 0]) the PD sags 5-7°, which tilts the plane and puts
+    ~1 m/s² of gravity into it along the fingers; the object then drifts outwards along the
+    equilibrium manifold (5 cm in 8 s, joint speeds still 0.07 rad/s). With the plane vertical
+    and the fingers up ([90, 0, 0]) the uncompensated link weights are an inverted pendulum:
+    the grasp collapses within 1 s. With the fingers down the hanging links are a stable
+    pendulum, joint 1 carries no load, the object's weight acts in the plane (the paper's
+    "object weight"), and the grasp settles within ~4 s.
     """
 
     position: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # p_WP, m
-    rpy_deg: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # R_WP
+    rpy_deg: list[float] = field(default_factory=lambda: [-90.0, 0.0, 0.0])  # R_WP
     gravity: bool = True  # False: no gravity on anything (the ablation)
     # Table III "mass center": distance of each link's COM from its proximal joint, m.
     com: list[float] = field(default_factory=lambda: [0.023, 0.035, 0.01])

@@ -19,6 +19,7 @@ from .initial import InitialState, finger_models, solve_initial_state
 from .result import Result
 from .scenario import Scenario
 
+_RESULT_FIELDS = ("finger_state", "object_state", "torque", "gamma", "contacts", "energy")
 GAP_GRACE_S = 0.02  # a tip may leave its face this long before the grasp counts as lost
 
 
@@ -243,6 +244,7 @@ def simulate(scenario: Scenario, meshcat=None, progress: bool | None = None,
         torque=data["torque"], gamma=data["gamma"][:, 0], contacts=data["contacts"],
         energy=data.get("energy", np.zeros((0, 0))), status=monitor.status,
         status_time=monitor.status_time, status_message=monitor.message, wall_time_s=wall,
-        initial_forces=[float(f) for f in init.forces])
+        initial_forces=[float(f) for f in init.forces],
+        extras={k: v for k, v in data.items() if k not in _RESULT_FIELDS})
     result.summary = summarize(result)
     return result

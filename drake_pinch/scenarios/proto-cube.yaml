@@ -33,10 +33,10 @@ controller:
     gamma_deg: 0.0
 initial:
   # The paper's "initial non-stable position": the tips touch the object at unequal heights
-  # (+-5 mm about the COM) with 0.5 N each and phi2 - phi1 = 95 deg; from t = 0 only the
-  # fingers hold the object (no support).
-  relative_orientation_deg: 95.0
-  phi1_deg: -47.5
+  # (+-5 mm about the COM) with 0.5 N each, phi2 - phi1 10 deg away from gamma_s; from
+  # t = 0 only the fingers hold the object (no support), under gravity.
+  relative_orientation_deg: 10.0
+  phi1_deg: -5.0
   object_position: [0.04, 0.11]  # COM in {P}, m
   contact_heights: [0.005, -0.005]
   force: 0.5
