@@ -5,7 +5,7 @@ The files under ``models/prototype/`` are this module's output for the presets' 
 freshly generated text instead (:func:`prototype_sources`), as drake_pinch.models does for the
 planar models.
 
-Readings of the paper (Section 7, Tables III and V; docs/design.md, "Section 7"):
+Readings of the paper (Section 7, Tables III and V; docs/section7.md):
 - Table III gives three links per finger (masses 0.038/0.024/0.054 kg, lengths
   0.064/0.064/0.03 m, mass centres 0.023/0.035/0.01 m from the proximal joint) for four joints:
   joints 1 and 2 are taken to share the finger base (joint 1 about x of {P}, turning the finger

@@ -13,18 +13,60 @@ import numpy as np
 from .initial import finger_models
 from .result import Result
 
-SETTLED_SPEED = 0.05  # rad/s: the joints count as settled once they stay below this
+SETTLED_SPEED = 0.02  # rad/s: the joints count as settled once their mean speed stays below
+SPEED_WINDOW = 0.1  # s: the speeds are averaged over this window (module docstring)
+
+
+def mean_joint_speeds(result: Result, window: float = SPEED_WINDOW) -> np.ndarray:
+    """(N, 6) joint velocities averaged over the trailing `window` (s). With 0.0167° encoders
+    and velocities differenced from them, the applied damping jitters by one count per sample,
+    and the true joint speeds jitter by a few 1e-2 rad/s about their mean; the mean is the
+    joints' net motion, the quantity "the joints are at rest" is about."""
+    qd = result.finger_state[:, 6:12]
+    dt = float(np.median(np.diff(result.t))) if len(result.t) > 1 else 1.0
+    n = max(1, int(round(window / dt)))
+    c = np.cumsum(np.vstack([np.zeros((1, 6)), qd]), axis=0)
+    out = np.empty_like(qd)
+    for k in range(len(qd)):
+        a = max(0, k + 1 - n)
+        out[k] = (c[k + 1] - c[a]) / (k + 1 - a)
+    return out
 
 
 def settled_index(result: Result, speed: float = SETTLED_SPEED) -> int:
-    """First sample after which every joint speed stays below `speed` (the last fifth of the
-    run if they never do)."""
-    qd = np.max(np.abs(result.finger_state[:, 6:12]), axis=1)
+    """First sample after which every mean joint speed stays below `speed` (the start of the
+    last fifth of the run if they never do)."""
+    qd = np.max(np.abs(mean_joint_speeds(result)), axis=1)
     bad = np.nonzero(qd >= speed)[0]
     k = 0 if len(bad) == 0 else bad[-1] + 1
     if k >= len(result.t):
         k = int(0.8 * len(result.t))
     return int(k)
+
+
+def hold_report(result: Result) -> dict:
+    """What the issue's acceptance asks of a held grasp, per case (SI units, degrees in *_deg)."""
+    k0 = settled_index(result)
+    qd = result.finger_state[:, 6:12]
+    f = result.summary.get("final", {})
+    rel, g = f.get("relative_orientation_deg"), f.get("gamma_s_deg")
+    beta = f.get("beta_deg") or [None, None]
+    live = result.contacts[:, [0, 7]]
+    return {
+        "status": result.status,
+        "settled_time": float(result.t[k0]),
+        "object_drop": object_drop(result, k0),
+        "tip_slip": tip_slip(result, k0),
+        "min_normal_force_after_0.1s": float(np.min(live[result.t >= 0.1])),
+        "end_mean_joint_speed": float(np.max(np.abs(mean_joint_speeds(result)[-1]))),
+        "end_joint_speed_rms": float(np.sqrt(np.mean(qd[result.t >= result.t[-1] - SPEED_WINDOW]
+                                                     ** 2))),
+        "orientation_error_deg": None if rel is None else rel - g,
+        "residual_27_deg": [None if rel is None or b is None else rel - g - b for b in beta],
+        "held_joints_deg": np.degrees(result.extras["held_joints"][-1, :2]).tolist()
+        if "held_joints" in result.extras else None,
+        "max_torque": float(np.max(np.abs(result.torque))),
+    }
 
 
 def gravity_direction(result: Result) -> np.ndarray:

@@ -137,7 +137,7 @@ class Hand:
     the acquired results", and attributes the remaining orientation error to "the tangential
     deformation of the fingertips and the object weight". Joint 1 can stay stationary under
     so weak a PD only if gravity has no moment about its axis, which lies in the grasp plane:
-    gravity must lie in the grasp plane. Measured with the cube (docs/design.md, "Section 7"):
+    gravity must lie in the grasp plane. Measured with the cube (docs/section7.md):
     with the plane horizontal ([0, 0, 0]) the PD sags 5-7°, which tilts the plane and puts
     ~1 m/s² of gravity into it along the fingers; the object then drifts outwards along the
     equilibrium manifold (5 cm in 8 s, joint speeds still 0.07 rad/s). With the plane vertical

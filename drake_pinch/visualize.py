@@ -72,13 +72,17 @@ def start_meshcat(port: int | None = None) -> Meshcat:
     return Meshcat(MeshcatParams(host="localhost", port=port))
 
 
-def set_camera(meshcat: Meshcat, scenario: Scenario) -> None:
-    """Looks at the pinch from +z (nearly top-down, so {P}'s y points up the screen), hides the
-    grid and axes (metres wide; the scene is a few centimetres)."""
+def set_camera(meshcat: Meshcat, scenario: Scenario, X_WP: RigidTransform | None = None) -> None:
+    """Looks at the pinch from +z of {P} (nearly top-down, so {P}'s y points up the screen),
+    hides the grid and axes (metres wide; the scene is a few centimetres). X_WP: the grasp
+    plane in the world for a 3-D plant (PlantPorts.plane_pose); None: {P} is the world."""
     s = scenario
     reach = sum(s.fingers.lengths) + s.tips.radius
     target = np.array([s.fingers.spacing / 2, 0.55 * reach, 0.0])
-    meshcat.SetCameraPose(target + np.array([0.0, -0.3 * reach, 1.25 * reach]), target)
+    eye = target + np.array([0.0, -0.3 * reach, 1.25 * reach])
+    if X_WP is not None:
+        target, eye = X_WP.multiply(target), X_WP.multiply(eye)
+    meshcat.SetCameraPose(eye, target)
     meshcat.SetProperty("/Grid", "visible", False)
     meshcat.SetProperty("/Axes", "visible", False)
 
@@ -329,7 +333,9 @@ def add_visualization(builder, handles: PlantPorts, scenario: Scenario,
     builder.Connect(handles.object_state, scene.GetInputPort("object_state"))
     builder.Connect(handles.contacts, scene.GetInputPort("contacts"))
     vis.scene = scene
-    set_camera(meshcat, s)
+    if handles.plane_pose is not None:  # a 3-D plant: the overlays are drawn in {P}
+        meshcat.SetTransform(f"/drake/{PREFIX}", handles.plane_pose)
+    set_camera(meshcat, s, handles.plane_pose)
     return vis
 
 

@@ -115,3 +115,68 @@ def test_sampled_controller_on_the_planar_plant_reaches_section_4():
     rep = r.summary["equilibrium"]
     bad = {k: v["residual"] for k, v in rep.items() if not v["ok"]}
     assert not bad, bad
+
+
+def _proto_run(preset, gamma_deg, duration, **sections):
+    from drake_pinch.sim import simulate
+
+    s = load_scenario(preset)
+    s.controller.gamma.gamma_deg = gamma_deg
+    s.initial.relative_orientation_deg = gamma_deg + 10.0
+    s.initial.phi1_deg = -(gamma_deg + 10.0) / 2
+    s.simulation.duration, s.simulation.progress = duration, False
+    for section, values in sections.items():
+        for k, v in values.items():
+            setattr(getattr(s, section), k, v)
+    return simulate(s)
+
+
+@pytest.mark.parametrize("preset,gamma_deg", [("proto-cube", 0.0), ("proto-sphere", 90.0)])
+def test_prototype_holds_the_object_under_gravity(preset, gamma_deg):
+    """The presets as they are (gravity, 1 kHz loop, 0.0167° encoders, differenced velocities,
+    saturating motors), 5 s from the non-stable start: no contact lost, the object does not
+    fall, the joints come to rest, joint 1 stays where its PD holds it."""
+    from drake_pinch.reproduce7 import hold_report
+
+    r = _proto_run(preset, gamma_deg, 5.0)
+    h = hold_report(r)
+    assert r.status == "ok", r.status_message
+    assert h["min_normal_force_after_0.1s"] > 0.5  # f_d = 1 N; never near losing contact
+    assert h["settled_time"] < 4.5
+    assert abs(h["object_drop"]) < 1e-3  # m, after settling (the issue allows 5 mm)
+    assert max(h["tip_slip"]) < 1e-3  # m
+    assert h["end_mean_joint_speed"] < 1e-2  # rad/s
+    assert max(abs(q) for q in h["held_joints_deg"]) < 0.1  # gravity in the plane: no load
+    assert h["max_torque"] < r.scenario.digital.torque_limit
+
+
+def test_prototype_without_gravity_and_digital_loop_is_section_4():
+    """Gravity off, continuous control, ideal sensing: the 3-D plant reduces to Section 4's
+    world; on the cube t1t2 ∥ c1c2, f_c = f_d and eq. (27) hold within 0.3° (0.02 N)."""
+    off = {"sample_period": 0.0, "encoder_resolution_deg": 0.0, "velocity_estimate": False,
+           "torque_limit": 0.0}
+    r = _proto_run("proto-cube", 0.0, 3.5, hand={"gravity": False}, digital=off)
+    assert r.status == "ok", r.status_message
+    rep = r.summary["equilibrium"]
+    bad = {k: v["residual"] for k, v in rep.items() if not v["ok"]}
+    assert not bad, bad
+    assert rep["t1t2 parallel to c1c2"]["tolerance"] == 0.3
+    from drake_pinch.backends.prototype import plane_pose
+
+    z_P = plane_pose(r.scenario).rotation().matrix()[:, 2]
+    p = r.extras["object_pose_3d"][:, :3]
+    assert np.max(np.abs((p - p[0]) @ z_P)) < 1e-6  # nothing leaves the grasp plane (m)
+
+
+def test_meshcat_draws_the_3d_hand_and_puts_the_overlays_in_the_grasp_plane():
+    from drake_pinch.visualize import start_meshcat
+
+    s = load_scenario("proto-sphere")
+    meshcat = start_meshcat()
+    pd = build_diagram(s, meshcat=meshcat, log=False)
+    sim, ctx, _ = make_simulator(pd, s)
+    pd.diagram.ForcedPublish(ctx)
+    for path in ("/drake/visualizer/finger1/finger/link3", "/drake/visualizer/finger2/finger/base",
+                 "/drake/visualizer/object/object", "/drake/pinch/lines/t1t2"):
+        assert meshcat.HasPath(path), path
+    assert pd.ports.plane_pose is not None

@@ -135,9 +135,11 @@ class ProtoObserver(LeafSystem):
         X_WO = self._poses.Eval(context)[self._obj]
         V = self._vels.Eval(context)[self._obj]
         R = X_WO.rotation().matrix()
-        p = X_WO.translation() + R @ self._p_OCm
-        v = V.translational() + np.cross(V.rotational(), R @ self._p_OCm)
-        return X_WO, p, v, V.rotational()
+        r = R @ self._p_OCm
+        w = V.rotational()
+        v = V.translational() + np.array([w[1] * r[2] - w[2] * r[1], w[2] * r[0] - w[0] * r[2],
+                                          w[0] * r[1] - w[1] * r[0]])  # ω × r (np.cross is slow)
+        return X_WO, X_WO.translation() + r, v, w
 
     def _calc_object(self, context, out):
         X_WO, p, v, w = self._com_W(context)

@@ -2,7 +2,7 @@
 # Psomopoulou et al. (Robotica 2018), Section 7: two 4-DOF fingers (Table III), silicone tips
 # r = 0.015 m, f_d = 1 N, k_v = 0.008 N m s/rad, joint 1 held by a PD (0.9, 0.008), gravity on,
 # a 1 kHz loop on 0.0167 deg encoders and motors saturating at 0.257 N m x 5.4 (Table IV).
-# Readings of Tables III-V: drake_pinch/proto_models.py and docs/design.md ("Section 7").
+# Readings of Tables III-V: drake_pinch/proto_models.py and docs/section7.md.
 name: proto-cube
 description: "Section 7: the prototype hand holding the styrene-foam cube (Table V), Fig. 19"
 simulation:
@@ -14,7 +14,7 @@ fingers:
   masses: [0.038, 0.024, 0.054]  # kg, Table III
   lengths: [0.064, 0.064, 0.03]  # m, Table III; the tip centre at the end of link 3
   inertias: [1.0e-5, 1.0e-5, 1.0e-5]  # unused by the prototype (boxes of hand.link_widths)
-  spacing: 0.08  # m between the finger bases: both objects fit (docs/design.md)
+  spacing: 0.08  # m between the finger bases: both objects fit (docs/section7.md)
 tips:
   radius: 0.015  # m, Section 7
   hydroelastic_modulus: 2.5e5  # Pa, a soft silicone: 1.1 mm at 1 N
