@@ -125,7 +125,12 @@ def cmd_reproduce(args) -> int:
     jobs = args.jobs or max(1, os.cpu_count() or 1)
     out = Path(args.out)
     try:
-        statuses = reproduce(out, backends, jobs, html=args.html, only=args.only)
+        if args.section == 7:  # the prototype hand (drake_pinch.reproduce7)
+            from .reproduce7 import reproduce_section7
+
+            statuses = reproduce_section7(out, jobs)
+        else:
+            statuses = reproduce(out, backends, jobs, html=args.html, only=args.only)
     except ValueError as e:
         return _fail(str(e))
     bad = {k: v for k, v in statuses.items() if v != "ok"}
@@ -192,6 +197,9 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--jobs", type=int, help="parallel processes (default: all cores)")
     rp.add_argument("--only", nargs="+", help="only the cases whose name contains one of these")
     rp.add_argument("--html", action="store_true", help="also write a Meshcat recording per case")
+    rp.add_argument("--section", type=int, choices=(6, 7), default=6,
+                    help="6: the simulations (Figs. 2-16, default); 7: the prototype hand in "
+                         "3-D (Figs. 19-26 and the ablation; --backend, --only, --html unused)")
     rp.set_defaults(func=cmd_reproduce)
 
     ls = sub.add_parser("list", parents=[common],

@@ -116,3 +116,237 @@ def tip_slip(result: Result, k0: int | None = None) -> list[float]:
         out.append(float(np.sum(0.5 * (sp[1:] + sp[:-1]) * np.diff(t[k0:]))) if len(sp) > 1
                    else 0.0)
     return out
+
+
+# ---------------------------------------------------------------------------------------------
+# reproduce --section 7: the cases, the ablation, the figures (Figs. 19-26) and the summary.
+
+OBJECTS = {"cube": "proto-cube", "sphere": "proto-sphere"}
+GAMMAS = (0.0, 45.0, 90.0)
+TRANSITIONS = {"cube-90to0": ("cube", 90.0, 0.0), "sphere-45to90": ("sphere", 45.0, 90.0)}
+# The ablation: what is switched off. "full" is the presets as they are.
+VARIANTS = ("full", "no_gravity", "ideal_loop", "no_gravity_ideal_loop")
+
+
+def case_scenario(obj: str, gamma_from: float, gamma_to: float | None = None,
+                  variant: str = "full", duration: float = 10.0):
+    """The Scenario of one case: a constant γ_s (gamma_to None) or the transition
+    gamma_from → gamma_to at t0 = 2 s with rate 10/s (the paper's Section 6 shape, used for
+    Figs. 24-26); the start 10° from γ_s(0)."""
+    from .scenario import load_scenario, validate
+
+    s = load_scenario(OBJECTS[obj])
+    g = s.controller.gamma
+    if gamma_to is None:
+        g.kind, g.gamma_deg = "constant", gamma_from
+    else:
+        g.kind, g.from_deg, g.to_deg, g.t0, g.rate = "transition", gamma_from, gamma_to, 2.0, 10.0
+    s.initial.relative_orientation_deg = gamma_from + 10.0
+    s.initial.phi1_deg = -(gamma_from + 10.0) / 2
+    if variant in ("no_gravity", "no_gravity_ideal_loop"):
+        s.hand.gravity = False
+    if variant in ("ideal_loop", "no_gravity_ideal_loop"):
+        d = s.digital
+        d.sample_period, d.encoder_resolution_deg, d.velocity_estimate = 0.0, 0.0, False
+        d.torque_limit, d.noise_deg = 0.0, 0.0
+    s.simulation.duration, s.simulation.progress = duration, False
+    suffix = "" if variant == "full" else f"-{variant}"
+    name = f"{obj}-{gamma_from:g}" if gamma_to is None else f"{obj}-{gamma_from:g}to{gamma_to:g}"
+    s.name = name + suffix
+    return validate(s)
+
+
+def _run(s):
+    from .sim import simulate
+
+    return simulate(s)
+
+
+def run_cases(scenarios, jobs: int = 1) -> list:
+    """Simulates each scenario (in `jobs` processes; each builds its own diagram)."""
+    if jobs <= 1 or len(scenarios) <= 1:
+        return [_run(s) for s in scenarios]
+    import multiprocessing as mp
+
+    with mp.get_context("spawn").Pool(jobs) as pool:
+        return pool.map(_run, scenarios)
+
+
+def case_row(r) -> dict:
+    """One summary row: the issue's per-case fields."""
+    h = hold_report(r)
+    f = r.summary["final"]
+    lim = r.scenario.digital.torque_limit
+    beta = f["beta_deg"]
+    return {
+        "case": r.scenario.name, "status": r.status,
+        "gamma_s_deg": f["gamma_s_deg"],
+        "final_rel_minus_gamma_deg": h["orientation_error_deg"],
+        "beta1_deg": beta[0], "beta2_deg": beta[1],
+        "residual27_1_deg": h["residual_27_deg"][0], "residual27_2_deg": h["residual_27_deg"][1],
+        "parallelism_deg": f["parallelism_deg"],
+        "f_c1": f["contact_force"][0], "f_c2": f["contact_force"][1],
+        "object_drop_mm": 1e3 * h["object_drop"],
+        "tip_slip1_mm": 1e3 * h["tip_slip"][0], "tip_slip2_mm": 1e3 * h["tip_slip"][1],
+        "settling_time": h["settled_time"],
+        "end_mean_joint_speed": h["end_mean_joint_speed"],
+        "end_joint_speed_rms": h["end_joint_speed_rms"],
+        "max_torque_over_limit": h["max_torque"] / lim if lim > 0 else None,
+        "real_time_factor": r.summary["real_time_factor"],
+    }
+
+
+def _fmt(v) -> str:
+    if v is None:
+        return "n/a"
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    return str(v)
+
+
+def write_summary(rows: list[dict], out) -> None:
+    import csv
+    from pathlib import Path
+
+    out = Path(out)
+    keys = list(rows[0])
+    with open(out / "summary.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=keys)
+        w.writeheader()
+        w.writerows(rows)
+    lines = ["# Section 7 in simulation (backend prototype)", "",
+             "Angles in degrees, forces in N, drop and slip in mm (after settling), speeds in "
+             "rad/s (mean over the last 0.1 s, and RMS). Grasp-plane quantities "
+             "(docs/section7.md).",
+             "", "| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
+    lines += ["| " + " | ".join(_fmt(r[k]) for k in keys) + " |" for r in rows]
+    (out / "summary.md").write_text("\n".join(lines) + "\n")
+
+
+def _save(fig, out, stem: str) -> None:
+    fig.tight_layout()
+    fig.savefig(out / f"{stem}.png", dpi=110)
+    fig.savefig(out / f"{stem}.pdf")
+
+
+def _rel_deg(r) -> np.ndarray:
+    x = r.finger_state
+    return np.degrees(x[:, 3:6].sum(1) - x[:, 0:3].sum(1))
+
+
+def figure_orientation(results: list, title: str):
+    """Figs. 19-20 (and 24/25 b): φ2 - φ1 (solid) against γ_s (dashed) over time, one panel per
+    case, with the initial (grey) and final (colour) configuration in the grasp plane."""
+    from matplotlib.figure import Figure
+
+    from .figures import draw_configuration
+
+    fig = Figure(figsize=(4.2 * len(results), 6.4))
+    for j, r in enumerate(results):
+        ax = fig.add_subplot(2, len(results), j + 1)
+        ax.plot(r.t, _rel_deg(r), "-", label=r"$\phi_2-\phi_1$")
+        ax.plot(r.t, np.degrees(r.gamma), "--", label=r"$\gamma_s$")
+        ax.set_xlabel("t (s)")
+        ax.set_ylabel("deg")
+        ax.set_title(r.scenario.name)
+        ax.legend(fontsize=8)
+        ax2 = fig.add_subplot(2, len(results), len(results) + j + 1)
+        draw_configuration(ax2, r, 0, "0.6")
+        draw_configuration(ax2, r, len(r.t) - 1, "C0", lines=True)
+        ax2.set_xlabel("x (mm), grasp plane")
+        ax2.set_ylabel("y (mm)")
+    fig.suptitle(title)
+    return fig
+
+
+def figure_lines(r):
+    """Fig. 21: t1t2 and c1c2 at equilibrium."""
+    from matplotlib.figure import Figure
+
+    from .figures import draw_configuration
+
+    fig = Figure(figsize=(5, 5))
+    ax = fig.add_subplot(1, 1, 1)
+    draw_configuration(ax, r, len(r.t) - 1, "C0", lines=True)
+    ax.legend()
+    ax.set_title(f"{r.scenario.name}: fingertip and interaction lines at t = {r.t[-1]:.1f} s")
+    ax.set_xlabel("x (mm), grasp plane")
+    ax.set_ylabel("y (mm)")
+    return fig
+
+
+def figure_joint_speeds(results: list, title: str):
+    """Figs. 22 and 26: the joint velocities (joints 2-4 of both fingers)."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(4.2 * len(results), 3.4))
+    for j, r in enumerate(results):
+        ax = fig.add_subplot(1, len(results), j + 1)
+        for k in range(6):
+            ax.plot(r.t, r.finger_state[:, 6 + k], lw=0.7,
+                    label=f"finger {k // 3 + 1} joint {k % 3 + 2}")
+        ax.set_title(r.scenario.name)
+        ax.set_xlabel("t (s)")
+        ax.set_ylabel("rad/s")
+        ax.set_ylim(-1, 1)
+    if results:
+        fig.axes[0].legend(fontsize=6)
+    fig.suptitle(title)
+    return fig
+
+
+def figure_torques(results: list):
+    """Fig. 23: the controller's joint torques against the motor limit."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(4.2 * len(results), 3.4))
+    for j, r in enumerate(results):
+        ax = fig.add_subplot(1, len(results), j + 1)
+        for k in range(6):
+            ax.plot(r.t, r.torque[:, k], lw=0.7)
+        lim = r.scenario.digital.torque_limit
+        if lim > 0:
+            ax.axhline(lim, color="k", ls=":", label="limit")
+            ax.axhline(-lim, color="k", ls=":")
+        ax.set_yscale("symlog", linthresh=0.01)
+        ax.set_title(r.scenario.name)
+        ax.set_xlabel("t (s)")
+        ax.set_ylabel("N m")
+    fig.suptitle("Control input: joint torques (the motor is not modelled electrically)")
+    return fig
+
+
+def reproduce_section7(out, jobs: int = 1, duration: float = 10.0, ablation: bool = True,
+                       ablation_cases=(("cube", 0.0), ("cube", 90.0), ("sphere", 90.0)),
+                       ablation_duration: float | None = None) -> dict:
+    """Runs the cases of Section 7 (and the ablation), writes Figs. 19-26 (PNG, PDF),
+    summary.md and summary.csv into `out`; returns {case: status}."""
+    from pathlib import Path
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    main = [case_scenario(o, g, duration=duration) for o in OBJECTS for g in GAMMAS]
+    trans = [case_scenario(o, a, b, duration=duration) for o, a, b in TRANSITIONS.values()]
+    abl = []
+    if ablation:
+        for v in VARIANTS[1:]:
+            abl += [case_scenario(o, g, variant=v, duration=ablation_duration or duration)
+                    for o, g in ablation_cases]
+    results = run_cases(main + trans + abl, jobs)
+    by = {r.scenario.name: r for r in results}
+    cube = [by[f"cube-{g:g}"] for g in GAMMAS]
+    sphere = [by[f"sphere-{g:g}"] for g in GAMMAS]
+    tr = [by["cube-90to0"], by["sphere-45to90"]]
+    _save(figure_orientation(cube, "Fig. 19: cube"), out, "fig19_cube")
+    _save(figure_orientation(sphere, "Fig. 20: sphere"), out, "fig20_sphere")
+    _save(figure_lines(by["sphere-90"]), out, "fig21_lines_sphere90")
+    _save(figure_joint_speeds(cube + sphere, "Fig. 22: joint velocities"), out,
+          "fig22_joint_speeds")
+    _save(figure_torques(cube + sphere), out, "fig23_torques")
+    _save(figure_orientation(tr[:1], "Fig. 24: cube 90° → 0°"), out, "fig24_cube_transition")
+    _save(figure_orientation(tr[1:], "Fig. 25: sphere 45° → 90°"), out,
+          "fig25_sphere_transition")
+    _save(figure_joint_speeds(tr, "Fig. 26: joint velocities in the transitions"), out,
+          "fig26_transition_speeds")
+    write_summary([case_row(r) for r in results], out)
+    return {r.scenario.name: r.status for r in results}

@@ -180,3 +180,37 @@ def test_meshcat_draws_the_3d_hand_and_puts_the_overlays_in_the_grasp_plane():
                  "/drake/visualizer/object/object", "/drake/pinch/lines/t1t2"):
         assert meshcat.HasPath(path), path
     assert pd.ports.plane_pose is not None
+
+
+def test_case_scenarios_of_the_ablation_switch_what_they_name():
+    from drake_pinch.reproduce7 import case_scenario
+
+    full = case_scenario("sphere", 45.0, 90.0)
+    assert full.controller.gamma.kind == "transition" and full.hand.gravity
+    assert full.digital.sample_period == 1e-3 and full.digital.torque_limit > 0
+    both = case_scenario("cube", 90.0, variant="no_gravity_ideal_loop")
+    assert not both.hand.gravity and both.digital.sample_period == 0
+    assert not both.digital.velocity_estimate and both.digital.encoder_resolution_deg == 0
+    assert both.initial.relative_orientation_deg == 100.0 and both.name.startswith("cube-90")
+
+
+def test_tip_slip_is_the_tangential_sliding_distance():
+    """Fingers at rest and the object sliding 2 mm/s along the contact tangent for 1 s: 2 mm
+    of slip at each tip; the object at rest: none."""
+    from drake_pinch.reproduce7 import tip_slip
+    from drake_pinch.result import Result
+
+    s = load_scenario("proto-cube")
+    t = np.linspace(0.0, 1.0, 101)
+    N = len(t)
+    X = np.zeros((N, 12))
+    O = np.zeros((N, 6))
+    O[:, 4] = 0.002  # ẏ_o: along both faces' tangents (normals ±x)
+    C = np.zeros((N, 14))
+    for i, nx in enumerate((1.0, -1.0)):
+        C[:, 7 * i: 7 * i + 7] = [1.0, 0.0, 0.02 * (i * 2 - 1), 0.1, nx, 0.0, 1e-3]
+    r = Result(scenario=s, t=t, finger_state=X, object_state=O, torque=np.zeros((N, 6)),
+               gamma=np.zeros(N), contacts=C)
+    np.testing.assert_allclose(tip_slip(r, 0), [0.002, 0.002], rtol=1e-9)
+    O[:, 4] = 0.0
+    np.testing.assert_allclose(tip_slip(r, 0), [0.0, 0.0], atol=1e-15)
