@@ -214,3 +214,24 @@ def test_tip_slip_is_the_tangential_sliding_distance():
     np.testing.assert_allclose(tip_slip(r, 0), [0.002, 0.002], rtol=1e-9)
     O[:, 4] = 0.0
     np.testing.assert_allclose(tip_slip(r, 0), [0.0, 0.0], atol=1e-15)
+
+
+def test_a_user_obj_mesh_is_grasped():
+    """object.shape 'mesh': a convex .obj (here the repo's trapezoid prism) as the free body,
+    its section in the grasp plane for the start; both tips press it after 50 ms."""
+    from pathlib import Path
+
+    from drake_pinch.models import MODELS_DIR
+    from drake_pinch.scenario import validate
+
+    s = load_scenario("proto-cube")
+    s.object.shape, s.object.mass = "mesh", 0.004
+    s.object.mesh = str(Path(MODELS_DIR) / "objects" / "trapezoid.obj")
+    validate(s)
+    pd = build_diagram(s, log=False)
+    sim, ctx, init = make_simulator(pd, s)
+    np.testing.assert_allclose(init.forces, s.initial.force, rtol=0.01)
+    sim.AdvanceTo(0.05)
+    port = pd.ports.contacts
+    c = port.Eval(port.get_system().GetMyContextFromRoot(ctx))
+    assert c[0] > 0.3 and c[7] > 0.3 and np.all(np.isfinite(c[[2, 3, 9, 10]]))
