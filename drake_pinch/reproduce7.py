@@ -44,6 +44,14 @@ def settled_index(result: Result, speed: float = SETTLED_SPEED) -> int:
     return int(k)
 
 
+def final_extras(result: Result) -> dict:
+    """``final.object_drop`` (m) and ``final.tip_slip`` (m, per tip) for summary.json; empty
+    for a run without the 3-D logs (a planar backend)."""
+    if "object_pose_3d" not in result.extras or len(result.t) < 2:
+        return {}
+    return {"object_drop": object_drop(result), "tip_slip": tip_slip(result)}
+
+
 def hold_report(result: Result) -> dict:
     """What the issue's acceptance asks of a held grasp, per case (SI units, degrees in *_deg)."""
     k0 = settled_index(result)

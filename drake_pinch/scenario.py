@@ -144,7 +144,10 @@ class Hand:
     and the fingers up ([90, 0, 0]) the uncompensated link weights are an inverted pendulum:
     the grasp collapses within 1 s. With the fingers down the hanging links are a stable
     pendulum, joint 1 carries no load, the object's weight acts in the plane (the paper's
-    "object weight"), and the grasp settles within ~4 s.
+    "object weight"), and the grasp settles within ~4 s. The price: the link weights then act
+    in the plane against the controller's weak shaping term (r f_d sin φ ≤ 0.015 N m) and bend
+    the fingers towards hanging, so at γ_s = 90° the relative orientation ends ~30° short of
+    γ_s (the ablation in docs/section7.md).
     """
 
     position: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # p_WP, m
