@@ -162,6 +162,11 @@ class Hand:
     hub_mass: float = 0.01  # kg
     joint1_kp: float = 0.9  # N m/rad, the paper's PD on joint 1
     joint1_kd: float = 0.008  # N m s/rad
+    # True: the PD gains act on the motor shaft (encoder angle and motor torque, both behind the
+    # gear), so the joint feels joint1_kp x gear_ratio² (26.2 N m/rad) and joint1_kd x
+    # gear_ratio²; with the plane horizontal this keeps joint 1 within 0.2° (docs/section7.md).
+    joint1_gains_at_motor: bool = False
+    gear_ratio: float = 5.4  # Table IV
     object_resolution_hint: float = 0.004  # m, rigid sphere / mesh tessellation
 
 
@@ -387,7 +392,7 @@ def _validate_hand_and_digital(s: Scenario) -> None:
             raise ScenarioError(
                 f"hand.com[{i}] = {c} m must lie inside link {i + 1} (length {L} m)")
         _positive(h.link_widths[i], f"hand.link_widths[{i}]")
-    for name in ("hub_mass", "joint1_kp", "joint1_kd", "object_resolution_hint"):
+    for name in ("hub_mass", "joint1_kp", "joint1_kd", "object_resolution_hint", "gear_ratio"):
         _positive(getattr(h, name), f"hand.{name}")
     for name in ("sample_period", "compute_delay", "encoder_resolution_deg",
                  "velocity_cutoff_hz", "torque_limit", "noise_deg"):

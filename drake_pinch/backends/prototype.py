@@ -239,9 +239,11 @@ class PrototypeBackend(Backend):
         (obj_inst,) = _load(plant, sources["object"], "")
         obj_body = plant.GetBodyByName("object", obj_inst)
         kd = s.controller.k_v if self.implicit_damping else 0.0
+        # Joint 1's PD at the joint; gains read at the motor shaft are reflected by N².
+        n2 = s.hand.gear_ratio**2 if s.hand.joint1_gains_at_motor else 1.0
         for inst in fingers:
             plant.GetJointActuatorByName("joint1", inst).set_controller_gains(
-                PdControllerGains(p=s.hand.joint1_kp, d=s.hand.joint1_kd))
+                PdControllerGains(p=n2 * s.hand.joint1_kp, d=n2 * s.hand.joint1_kd))
             for j in (2, 3, 4):
                 plant.GetJointActuatorByName(f"joint{j}", inst).set_controller_gains(
                     PdControllerGains(p=0.0, d=kd))
