@@ -130,28 +130,26 @@ class Hand:
     lengths and spacing are ``fingers.*``, Table III). The grasp-plane frame {P} sits in the
     world at `position` with roll-pitch-yaw `rpy_deg`; gravity is -9.81 m/s² along world z.
 
-    Default pose, rpy_deg = [-90, 0, 0]: the grasp plane vertical, the fingers pointing down
-    (y of {P} along gravity). The paper gives no picture of the set-up (Fig. 18 is missing
-    from the text), but it says the first joints were held by a PD (k_P = 0.9 N m/rad)
-    "keeping these joints stationary during the planar grasping experiments as validated by
-    the acquired results", and attributes the remaining orientation error to "the tangential
-    deformation of the fingertips and the object weight". Joint 1 can stay stationary under
-    so weak a PD only if gravity has no moment about its axis, which lies in the grasp plane:
-    gravity must lie in the grasp plane. Measured with the cube (docs/section7.md):
-    with the plane horizontal ([0, 0, 0]) the PD sags 5-7°, which tilts the plane and puts
-    ~1 m/s² of gravity into it along the fingers; the object then drifts outwards along the
-    equilibrium manifold (5 cm in 8 s, joint speeds still 0.07 rad/s). With the plane vertical
-    and the fingers up ([90, 0, 0]) the uncompensated link weights are an inverted pendulum:
-    the grasp collapses within 1 s. With the fingers down the hanging links are a stable
-    pendulum, joint 1 carries no load, the object's weight acts in the plane (the paper's
-    "object weight"), and the grasp settles within ~4 s. The price: the link weights then act
-    in the plane against the controller's weak shaping term (r f_d sin φ ≤ 0.015 N m) and bend
-    the fingers towards hanging, so at γ_s = 90° the relative orientation ends ~30° short of
-    γ_s (the ablation in docs/section7.md).
+    Default: the grasp plane horizontal (rpy_deg = [0, 0, 0], gravity along -z of {P}) and
+    joint 1's PD gains read at the motor shaft (joint1_gains_at_motor). The paper gives no
+    picture of the set-up (Fig. 18 is missing) and no units for k_P, k_D; it says that the PD
+    kept the first joints "stationary during the planar grasping experiments as validated by
+    the acquired results", that the desired relative orientation "is roughly achieved" for
+    every γ_s with both objects, and that the small error "may be attributed to the tangential
+    deformation of the fingertips and the object weight". Measured (docs/section7.md): with
+    0.9 N m/rad at the joint no pose satisfies all three: horizontal, joint 1 sags 5-7° and the
+    tilt drives the object outwards along the equilibrium manifold (5 cm in 8 s); vertical with
+    the fingers up, the grasp collapses within 1 s (the uncompensated link weights are an
+    inverted pendulum); vertical with the fingers down ([-90, 0, 0]), joint 1 carries no load
+    but the link weights bend the fingers towards hanging and φ2 - φ1 ends ~30° short of
+    γ_s = 90°. With the encoder and the PD on the motor shaft behind the 5.4:1 gear, the joint
+    feels k_P·5.4² = 26.2 N m/rad: in the horizontal plane joint 1 then sags 0.17°, φ2 - φ1 is
+    within 2° of γ_s (cube 0°, sphere 90°), the object's weight loads the tips tangentially, and
+    the grasp settles in ~1.3 s. ``joint1_gains_at_motor: false`` takes the gains at the joint.
     """
 
     position: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # p_WP, m
-    rpy_deg: list[float] = field(default_factory=lambda: [-90.0, 0.0, 0.0])  # R_WP
+    rpy_deg: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # R_WP
     gravity: bool = True  # False: no gravity on anything (the ablation)
     # Table III "mass center": distance of each link's COM from its proximal joint, m.
     com: list[float] = field(default_factory=lambda: [0.023, 0.035, 0.01])
@@ -165,7 +163,8 @@ class Hand:
     # True: the PD gains act on the motor shaft (encoder angle and motor torque, both behind the
     # gear), so the joint feels joint1_kp x gear_ratio² (26.2 N m/rad) and joint1_kd x
     # gear_ratio²; with the plane horizontal this keeps joint 1 within 0.2° (docs/section7.md).
-    joint1_gains_at_motor: bool = False
+    # False: the printed gains at the joint.
+    joint1_gains_at_motor: bool = True
     gear_ratio: float = 5.4  # Table IV
     object_resolution_hint: float = 0.004  # m, rigid sphere / mesh tessellation
 
