@@ -1,7 +1,11 @@
-"""Section 7 in simulation: the prototype hand's hold metrics (and, later, its figures).
+"""Section 7 in simulation: the prototype hand's hold metrics, cases, ablation and figures.
 
 :func:`object_drop` and :func:`tip_slip` give ``final.object_drop`` and ``final.tip_slip`` of a
-prototype run's summary; :func:`hold_report` gathers what the issue's acceptance asks per case.
+prototype run's summary (:func:`final_extras`); :func:`hold_report` gathers what the issue's
+acceptance asks per case; :func:`reproduce_section7` (``drake-pinch reproduce --section 7``)
+runs cube and sphere × γ_s ∈ {0°, 45°, 90°}, the transitions cube 90° → 0° and sphere
+45° → 90°, and the ablation (gravity off / ideal loop / both), and writes Figs. 19-26 and
+summary.md/csv.
 The Section 4 quantities are those of drake_pinch.metrics, computed in the grasp plane {P}
 (the prototype's planar ports are projections onto it).
 """
