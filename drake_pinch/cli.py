@@ -249,7 +249,12 @@ def cmd_reproduce(args) -> int:
     if why:
         return _fail(why)
     try:
-        statuses = reproduce(out, backends, jobs, html=args.html, only=args.only)
+        if args.section == 7:  # the prototype hand (drake_pinch.reproduce7)
+            from .reproduce7 import reproduce_section7
+
+            statuses = reproduce_section7(out, jobs)
+        else:
+            statuses = reproduce(out, backends, jobs, html=args.html, only=args.only)
     except ValueError as e:
         return _fail(str(e))
     bad = {k: v for k, v in statuses.items() if v != "ok"}
@@ -375,6 +380,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="only these cases, by whole name: shape-gamma<deg>-backend or "
                          f"shape-transition-backend (e.g. halfdisk-gamma0-{BACKENDS[-1]})")
     rp.add_argument("--html", action="store_true", help="also write a Meshcat recording per case")
+    rp.add_argument("--section", type=int, choices=(6, 7), default=6,
+                    help="6: the simulations (Figs. 2-16, default); 7: the prototype hand in "
+                         "3-D (Figs. 19-26 and the ablation; --backend, --only, --html unused)")
     rp.set_defaults(func=cmd_reproduce)
 
     sw = sub.add_parser("sweep", parents=[common],

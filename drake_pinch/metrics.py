@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from .backends import CONTACT_SIZE, backend_class
+from .hold import final_extras
 from .kinematics import finger_models
 from .result import Result, ResultFileError
 
@@ -227,6 +228,7 @@ def summarize(result: Result) -> dict:
             "max_joint_speed": float(np.max(np.abs(ser.qdot[k]))),
             "max_object_speed": float(np.linalg.norm(ser.v_obj[k, :2])),  # m/s
             "max_object_angular_speed": float(abs(ser.v_obj[k, 2])),  # rad/s
+            **final_extras(result),  # object_drop (m), tip_slip (m per tip): the 3-D hand
         },
     })
 
@@ -298,6 +300,8 @@ def _misshapen(expected, got, path: str) -> str | None:
     def kind(v):
         return "object" if isinstance(v, dict) else "list" if isinstance(v, list) else "value"
 
+    if expected is None or got is None:  # a value that does not exist (null) here or there
+        return None
     if kind(expected) != kind(got):
         return f"'{path}' is a JSON {kind(got)}, not a JSON {kind(expected)}"
     if isinstance(expected, dict):

@@ -363,7 +363,31 @@ def profile_for(spec) -> Profile:
         return disk(spec.radius)
     if spec.shape == "polygon":
         return polygon(spec.vertices)
+    # 3-D objects (backend "prototype"): the section through the COM in the grasp plane.
+    if spec.shape == "cube":
+        return rectangle(spec.side, spec.side)
+    if spec.shape == "sphere":
+        return disk(spec.radius)
+    if spec.shape == "mesh":
+        return polygon(mesh_section(spec.mesh))
     raise ValueError(f"object.shape '{spec.shape}' is unknown")
+
+
+def mesh_section(path: str) -> np.ndarray:
+    """Counter-clockwise convex hull (N, 2) of a .obj's vertices projected on its x-y plane:
+    the object's outline in the grasp plane when the mesh frame is aligned with {P}."""
+    from pathlib import Path
+
+    from scipy.spatial import ConvexHull
+
+    if not Path(path).is_file():
+        raise ValueError(f"object.mesh file '{path}' does not exist")
+    V = [[float(v) for v in line.split()[1:3]] for line in Path(path).read_text().splitlines()
+         if line.startswith("v ")]
+    P = np.unique(np.asarray(V, dtype=float).reshape(-1, 2), axis=0)
+    if len(P) < 3:
+        raise ValueError(f"'{path}' has fewer than 3 distinct vertices in x-y")
+    return P[ConvexHull(P).vertices]  # 2-D hulls come counter-clockwise
 
 
 def moment_of_inertia(profile: Profile, mass: float) -> float:

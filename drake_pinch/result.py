@@ -41,6 +41,9 @@ class Result:
     status_message: str = ""
     wall_time_s: float = 0.0
     initial_forces: list[float] = field(default_factory=list)
+    # Extra logged series of the backend (Backend.add_observers), e.g. the prototype's 3-D
+    # ports {name: (N, k) array}; not saved.
+    extras: dict = field(default_factory=dict)
 
     @property
     def backend(self) -> str:

@@ -26,6 +26,10 @@ from .profiles import profile_for
 from .text import printable
 
 SHAPES = ("parallel", "trapezoid", "halfdisk", "disk", "polygon")
+# 3-D objects of Section 7 (backend "prototype" only): a cube of side `side`, a sphere of
+# `radius`, a convex user mesh (`mesh`, a Wavefront .obj in metres).
+SHAPES_3D = ("cube", "sphere", "mesh")
+SHAPES = SHAPES + SHAPES_3D
 GAMMA_KINDS = ("constant", "transition")
 
 
@@ -72,6 +76,8 @@ class ObjectSpec:
     radius: float = 0.02  # m: halfdisk, disk
     side_angles_deg: list[float] = field(default_factory=lambda: [15.0, 10.0])  # trapezoid
     vertices: list[list[float]] = field(default_factory=list)  # polygon, CCW, m
+    side: float = 0.048  # m: cube (Table V, read as 0.048 m)
+    mesh: str = ""  # cube/sphere: unused; mesh: path of a convex .obj (m), COM at its centroid
 
 
 @dataclass
@@ -175,6 +181,72 @@ def _config_values(value):
 
 
 @dataclass
+class Hand:
+    """The prototype hand of Section 7 (backend ``prototype``; the planar backends ignore it).
+
+    Two 4-DOF fingers: joint 1 turns a finger out of the grasp plane (axis x of {P} at the
+    finger base), joints 2-4 are the planar flexion joints the controller drives (their masses,
+    lengths and spacing are ``fingers.*``, Table III). The grasp-plane frame {P} sits in the
+    world at `position` with roll-pitch-yaw `rpy_deg`; gravity is -9.81 m/s² along world z.
+
+    Default: the grasp plane horizontal (rpy_deg = [0, 0, 0], gravity along -z of {P}) and
+    joint 1's PD gains read at the motor shaft (joint1_gains_at_motor). The paper gives no
+    picture of the set-up (Fig. 18 is missing) and no units for k_P, k_D; it says that the PD
+    kept the first joints "stationary during the planar grasping experiments as validated by
+    the acquired results", that the desired relative orientation "is roughly achieved" for
+    every γ_s with both objects, and that the small error "may be attributed to the tangential
+    deformation of the fingertips and the object weight". Measured (docs/section7.md): with
+    0.9 N m/rad at the joint no pose satisfies all three: horizontal, joint 1 sags 5-7° and the
+    tilt drives the object outwards along the equilibrium manifold (5 cm in 8 s); vertical with
+    the fingers up, the grasp collapses within 1 s (the uncompensated link weights are an
+    inverted pendulum); vertical with the fingers down ([-90, 0, 0]), joint 1 carries no load
+    but the link weights bend the fingers towards hanging and φ2 - φ1 ends ~30° short of
+    γ_s = 90°. With the encoder and the PD on the motor shaft behind the 5.4:1 gear, the joint
+    feels k_P·5.4² = 26.2 N m/rad: in the horizontal plane joint 1 then sags 0.17°, φ2 - φ1 is
+    within 2° of γ_s (cube 0°, sphere 90°), the object's weight loads the tips tangentially, and
+    the grasp settles in ~1.3 s. ``joint1_gains_at_motor: false`` takes the gains at the joint.
+    """
+
+    position: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # p_WP, m
+    rpy_deg: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # R_WP
+    gravity: bool = True  # False: no gravity on anything (the ablation)
+    # Table III "mass center": distance of each link's COM from its proximal joint, m.
+    com: list[float] = field(default_factory=lambda: [0.023, 0.035, 0.01])
+    # Square cross-section of each link (not in the paper; inertias are those of a solid box
+    # of length x width x width with the link's mass, about its COM), m.
+    link_widths: list[float] = field(default_factory=lambda: [0.016, 0.016, 0.016])
+    # The body between joint 1 and joint 2 (both at the finger base; not in Table III).
+    hub_mass: float = 0.01  # kg
+    joint1_kp: float = 0.9  # N m/rad, the paper's PD on joint 1
+    joint1_kd: float = 0.008  # N m s/rad
+    # True: the PD gains act on the motor shaft (encoder angle and motor torque, both behind the
+    # gear), so the joint feels joint1_kp x gear_ratio² (26.2 N m/rad) and joint1_kd x
+    # gear_ratio²; with the plane horizontal this keeps joint 1 within 0.2° (docs/section7.md).
+    # False: the printed gains at the joint.
+    joint1_gains_at_motor: bool = True
+    gear_ratio: float = 5.4  # Table IV
+    object_resolution_hint: float = 0.004  # m, rigid sphere / mesh tessellation
+
+
+@dataclass
+class Digital:
+    """The digital loop of the hardware (drake_pinch.digital), each part switched on alone.
+
+    Every part is off by default (the paper's idealised world of Sections 2-6).
+    """
+
+    sample_period: float = 0.0  # s; > 0: controller sampled with a zero-order hold (1e-3)
+    # s after each sample at which the torque is latched (read-compute-write); < sample_period.
+    compute_delay: float = 1e-4
+    encoder_resolution_deg: float = 0.0  # > 0: joint angles quantised (Table IV: 0.0167)
+    velocity_estimate: bool = False  # q̇ from the sampled angles (difference + low-pass)
+    velocity_cutoff_hz: float = 50.0  # first-order low-pass on the difference
+    torque_limit: float = 0.0  # N m per joint; > 0 saturates (Table IV: 0.257 x 5.4 = 1.388)
+    noise_deg: float = 0.0  # std of Gaussian noise on each sampled angle
+    seed: int = 0  # noise generator seed
+
+
+@dataclass
 class Scenario:
     name: str = "custom"
     description: str = ""
@@ -184,6 +256,8 @@ class Scenario:
     controller: Controller = field(default_factory=Controller)
     initial: Initial = field(default_factory=Initial)
     simulation: Simulation = field(default_factory=Simulation)
+    hand: Hand = field(default_factory=Hand)
+    digital: Digital = field(default_factory=Digital)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -219,7 +293,8 @@ def _check_cost(s: Scenario) -> None:
     """Refuses a scenario whose run would take absurd time or memory (the limits above)."""
     m = s.simulation
     hint = " (or rerun with --force)"
-    if m.backend == "hydroelastic":
+    discrete = m.backend != "rolling"  # the continuous plant's step is error-controlled
+    if discrete:
         steps = m.duration / m.plant.time_step
         how = "simulation.duration / simulation.plant.time_step"
     else:
@@ -228,14 +303,13 @@ def _check_cost(s: Scenario) -> None:
     if steps > MAX_PLANT_STEPS:
         raise ScenarioError(f"{how} = {steps:.3g} plant steps, more than the limit of "
                             f"{MAX_PLANT_STEPS:.0e}: shorten the run or lengthen the step{hint}")
-    period = max(m.log_period, m.plant.time_step) if m.backend == "hydroelastic" \
-        else m.log_period
+    period = max(m.log_period, m.plant.time_step) if discrete else m.log_period
     samples = m.duration / period
     if samples > MAX_LOG_SAMPLES:
         raise ScenarioError(
             f"simulation.duration / simulation.log_period = {samples:.3g} logged samples, more "
             f"than the limit of {MAX_LOG_SAMPLES:.0e}: lengthen the log period{hint}")
-    if m.backend == "hydroelastic":
+    if discrete:  # hydroelastic tips
         n = tip_tetrahedra(s.tips.radius, s.tips.resolution_hint)
         if n > MAX_TIP_TETRAHEDRA:
             smallest = 2 * s.tips.radius * math.sin(math.pi / 2**8)  # level 6
@@ -535,6 +609,7 @@ def validate(s: Scenario, force: bool = False) -> Scenario:
         raise ScenarioError(f"simulation.simulator.integration_scheme "
                             f"'{m.simulator.integration_scheme}' is unknown; allowed: "
                             f"{', '.join(schemes)}")
+    _validate_hand_and_digital(s)
     if not force:
         _check_cost(s)
     return s
@@ -729,3 +804,53 @@ def scenario_variant(base: Scenario, changes: dict | None = None, force: bool = 
                         }.items():
         set_field(s, path, value)
     return validate(s, force=force)
+
+
+def _finite(value, name: str) -> None:
+    if not (isinstance(value, (int, float)) and math.isfinite(value)):
+        raise ScenarioError(f"{name} must be a finite number, got {value!r}")
+
+
+def _validate_hand_and_digital(s: Scenario) -> None:
+    """The checks of the `hand` and `digital` sections and of the 3-D shapes."""
+    o, h, d = s.object, s.hand, s.digital
+    if o.shape in SHAPES_3D and s.simulation.backend != "prototype":
+        raise ScenarioError(
+            f"object.shape '{o.shape}' is 3-D: it needs simulation.backend 'prototype'")
+    if o.shape == "cube":
+        _positive(o.side, "object.side")
+    if o.shape == "mesh":
+        if not o.mesh.endswith(".obj"):
+            raise ScenarioError(f"object.mesh must name a .obj file, got {o.mesh!r}")
+        if not Path(o.mesh).is_file():
+            raise ScenarioError(f"object.mesh file '{o.mesh}' does not exist")
+    _list_of(h.position, 3, "hand.position")
+    _list_of(h.rpy_deg, 3, "hand.rpy_deg")
+    for name, vals in (("position", h.position), ("rpy_deg", h.rpy_deg)):
+        for i, v in enumerate(vals):
+            _finite(v, f"hand.{name}[{i}]")
+    _list_of(h.com, 3, "hand.com")
+    _list_of(h.link_widths, 3, "hand.link_widths")
+    for i, (c, L) in enumerate(zip(h.com, s.fingers.lengths)):
+        _positive(c, f"hand.com[{i}]")
+        if c >= L and s.simulation.backend == "prototype":  # only the prototype uses `hand`
+            raise ScenarioError(
+                f"hand.com[{i}] = {c} m must lie inside link {i + 1} (length {L} m)")
+        _positive(h.link_widths[i], f"hand.link_widths[{i}]")
+    for name in ("hub_mass", "joint1_kp", "joint1_kd", "object_resolution_hint", "gear_ratio"):
+        _positive(getattr(h, name), f"hand.{name}")
+    for name in ("sample_period", "compute_delay", "encoder_resolution_deg",
+                 "velocity_cutoff_hz", "torque_limit", "noise_deg"):
+        v = getattr(d, name)
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+            raise ScenarioError(f"digital.{name} must be a number >= 0, got {v!r}")
+    if d.sample_period > 0 and not d.compute_delay < d.sample_period:
+        raise ScenarioError(
+            f"digital.compute_delay ({d.compute_delay} s) must be shorter than "
+            f"digital.sample_period ({d.sample_period} s)")
+    if d.velocity_estimate and d.velocity_cutoff_hz <= 0:
+        raise ScenarioError("digital.velocity_cutoff_hz must be > 0 with velocity_estimate")
+    for name in ("velocity_estimate", "noise_deg"):
+        if getattr(d, name) and d.sample_period <= 0:
+            raise ScenarioError(
+                f"digital.{name} needs a sampled controller: set digital.sample_period > 0")

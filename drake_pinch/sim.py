@@ -12,12 +12,14 @@ from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, Tr
 
 from .backends import CONTACT_SIZE, Backend, PlantPorts, Sources, make_backend
 from .controller import PinchController
+from .digital import add_digital_loop
 from .gamma import gamma_trajectory
 from .initial import InitialState, solve_initial_state
 from .kinematics import finger_models
 from .result import Result
 from .scenario import Scenario
 
+_RESULT_FIELDS = ("finger_state", "object_state", "torque", "gamma", "contacts", "energy")
 GAP_GRACE_S = 0.02  # a tip may leave its face this long before the grasp counts as lost
 
 
@@ -74,10 +76,11 @@ def build_diagram(scenario: Scenario, meshcat=None, gamma_source=None, fd_source
     controller = builder.AddSystem(PinchController(
         finger_models(s), s.tips.radius, s.controller.f_d, s.controller.k_v))
     controller.set_name("pinch_controller")
-    builder.Connect(ports.finger_state, controller.GetInputPort("finger_state"))
     torque = controller.GetOutputPort("torque")
     applied = controller.GetOutputPort("torque_without_damping") if backend.implicit_damping \
         else torque
+    measured, applied = add_digital_loop(builder, s, ports.finger_state, applied)
+    builder.Connect(measured, controller.GetInputPort("finger_state"))
     builder.Connect(applied, ports.torque_input)
     source = None
     gamma_source = _source_port(builder, gamma_source)
@@ -264,4 +267,5 @@ def result_from_logs(pd: PinchDiagram, context, scenario: Scenario,
         scenario=scenario, t=t, finger_state=data["finger_state"],
         object_state=data["object_state"], torque=data["torque"], gamma=data["gamma"][:, 0],
         contacts=data["contacts"], energy=data.get("energy", np.zeros((0, 0))),
-        initial_forces=[] if init is None else [float(f) for f in init.forces], **fields)
+        initial_forces=[] if init is None else [float(f) for f in init.forces],
+        extras={k: v for k, v in data.items() if k not in _RESULT_FIELDS}, **fields)
