@@ -88,20 +88,32 @@ def case_scenario(obj: str, gamma_from: float, gamma_to: float | None = None,
     return validate(s)
 
 
-def _run(s):
-    from .sim import simulate
+def run_cases(scenarios, jobs: int = 1, out=None) -> list:
+    """Simulates each scenario on the sweep runner's local pool (spawn-safe, `jobs` processes,
+    each building its own diagram), keeps each Result under OUT/cases/<name>/ and returns the
+    Results loaded from there (a temporary folder when `out` is None)."""
+    import tempfile
+    from pathlib import Path
 
-    return simulate(s)
+    from .sweep import Progress, input_hash, run_tasks, scenario_yaml
 
-
-def run_cases(scenarios, jobs: int = 1) -> list:
-    """Simulates each scenario (in `jobs` processes; each builds its own diagram)."""
-    if jobs <= 1 or len(scenarios) <= 1:
-        return [_run(s) for s in scenarios]
-    import multiprocessing as mp
-
-    with mp.get_context("spawn").Pool(jobs) as pool:
-        return pool.map(_run, scenarios)
+    with tempfile.TemporaryDirectory(prefix="drake_pinch_s7_") as tmp:
+        root = Path(out if out is not None else tmp) / "cases"
+        tasks = []
+        for s in scenarios:
+            text = scenario_yaml(s)
+            tasks.append({"index": s.name, "hash": input_hash(text), "seed": "", "yaml": text,
+                          "keep": str(root / s.name), "html": False})
+        progress = Progress(len(tasks), unit="case")
+        try:
+            rows = run_tasks(tasks, "local", max(1, jobs), progress=progress)
+        finally:
+            progress.close()
+        failed = {r["index"]: r["message"] for r in rows if r["status"] == "error"}
+        if failed:
+            raise RuntimeError("cases that raised: " + "; ".join(
+                f"{k}: {v}" for k, v in failed.items()))
+        return [Result.load(root / s.name) for s in scenarios]
 
 
 def case_row(r) -> dict:
@@ -265,7 +277,7 @@ def reproduce_section7(out, jobs: int = 1, duration: float = 10.0, ablation: boo
         for v in VARIANTS[1:]:
             abl += [case_scenario(o, g, variant=v, duration=ablation_duration or duration)
                     for o, g in ablation_cases]
-    results = run_cases(main + trans + abl, jobs)
+    results = run_cases(main + trans + abl, jobs, out)
     by = {r.scenario.name: r for r in results}
     cube = [by[f"cube-{g:g}"] for g in GAMMAS]
     sphere = [by[f"sphere-{g:g}"] for g in GAMMAS]

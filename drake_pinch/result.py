@@ -42,7 +42,7 @@ class Result:
     wall_time_s: float = 0.0
     initial_forces: list[float] = field(default_factory=list)
     # Extra logged series of the backend (Backend.add_observers), e.g. the prototype's 3-D
-    # ports {name: (N, k) array}; not saved.
+    # ports {name: (N, k) array}; saved as result.npz arrays "extra_<name>".
     extras: dict = field(default_factory=dict)
 
     @property
@@ -58,6 +58,7 @@ class Result:
             out / "result.npz", t=self.t, finger_state=self.finger_state,
             object_state=self.object_state, torque=self.torque, gamma=self.gamma,
             contacts=self.contacts, energy=self.energy,
+            **{f"extra_{k}": v for k, v in self.extras.items()},
             scenario_yaml=np.array(yaml_dump_typed(self.scenario)),
             meta=np.array(json.dumps({
                 "status": self.status, "status_time": self.status_time,
@@ -87,7 +88,9 @@ class Result:
             scenario = parse_scenario(scenario_yaml, f"{npz}", force=True)
         except ValueError as e:
             raise ResultFileError(npz, f"its scenario is invalid: {e}") from None
-        return Result(scenario=scenario, **{k: arrays[k] for k in _ARRAYS}, **meta)
+        extras = {k[len("extra_"):]: v for k, v in arrays.items() if k.startswith("extra_")}
+        return Result(scenario=scenario, **{k: arrays[k] for k in _ARRAYS}, **meta,
+                      extras=extras)
 
 class ResultFileError(ValueError):
     """A saved result that cannot be read: the message names the file and what is wrong."""
