@@ -23,7 +23,7 @@ import numpy as np
 
 from .backends import CONTACT_SIZE, backend_class
 from .kinematics import finger_models
-from .result import Result, ResultFileError
+from .result import RESULT_FILE, Result, ResultFileError, file_sha256, write_atomic
 
 
 def wrap(a):
@@ -243,40 +243,56 @@ def finite(obj):
 
 
 SUMMARY_FILE = "summary.json"
+#: The key of summary.json that pairs it with its result.npz: the sha256 of that file's bytes.
+HASH_KEY = "result_sha256"
 
 
 def write_summary(summary: dict, out_dir: str | Path) -> Path:
-    """Writes `summary` as strict JSON to out_dir/summary.json; returns the file."""
+    """Writes `summary` as strict JSON to out_dir/summary.json, atomically (result.write_atomic:
+    a reader sees the old file or the new one whole); returns the file."""
     path = Path(out_dir) / SUMMARY_FILE
-    path.write_text(json.dumps(finite(summary), indent=2, allow_nan=False) + "\n")
+    text = json.dumps(finite(summary), indent=2, allow_nan=False) + "\n"
+    write_atomic(path, text.encode())
     return path
 
 
 def save(result: Result, out_dir: str | Path, summary: dict | None = None) -> dict:
-    """Writes result.npz (Result.save) and summary.json (from `summary`, or summarized now)
-    into out_dir; returns the summary."""
+    """Writes result.npz (Result.save_npz) and then summary.json (from `summary`, or summarized
+    now) into out_dir, each atomically; returns the summary. summary.json also holds HASH_KEY,
+    the sha256 of the result.npz written, which pairs the two files: a kill between the two
+    renames leaves the new result.npz beside the old summary.json, whose hash then does not
+    match, and load_summary recomputes the summary."""
     summary = summarize(result) if summary is None else summary
-    result.save(out_dir)
-    write_summary(summary, out_dir)
+    write_summary({**summary, HASH_KEY: result.save_npz(out_dir)}, out_dir)
     return summary
 
 
 def load_summary(out_dir: str | Path, check: bool = True) -> dict:
-    """The summary of a saved run: its summary.json, or, where that is missing, recomputed from
-    its result.npz.
+    """The summary of a saved run: its summary.json, or, where that is missing or belongs to
+    another result.npz (its HASH_KEY is not the sha256 of the result.npz there: a save killed
+    between its two renames), recomputed from its result.npz. HASH_KEY is left out of the
+    dict returned (it is summarize's, for the result.npz there).
 
     Args:
-        check: also read result.npz and check that summary.json has the shape summarize gives
-            for it (False: trust a summary.json this process wrote, and read only that file).
+        check: also parse result.npz and check that summary.json has the shape summarize gives
+            for it (False: trust a summary.json this process wrote; result.npz is then only
+            hashed, not parsed).
 
     Raises:
         ResultFileError: naming the file, when result.npz or summary.json is corrupt,
             truncated or wrong-shaped.
+        FileNotFoundError: when out_dir holds no result.npz.
     """
-    path = Path(out_dir) / SUMMARY_FILE
-    result = Result.load(out_dir) if check or not path.is_file() else None
+    folder = Path(out_dir)
+    path = folder / SUMMARY_FILE
+    npz = folder / RESULT_FILE
+    digest = file_sha256(npz)  # FileNotFoundError without a result.npz
+
+    def recomputed() -> dict:
+        return summarize(Result.load(folder))
+
     if not path.is_file():
-        return summarize(result)
+        return recomputed()
     try:
         got = json.loads(path.read_text())
     except (UnicodeDecodeError, ValueError) as e:
@@ -284,11 +300,13 @@ def load_summary(out_dir: str | Path, check: bool = True) -> dict:
         raise ResultFileError(path, f"not valid JSON ({first})") from None
     if not isinstance(got, dict):
         raise ResultFileError(path, f"holds a JSON {type(got).__name__}, not an object")
-    if not check:
-        return got
-    bad = _misshapen(summarize(result), got, "")
-    if bad:
-        raise ResultFileError(path, f"{bad}; delete it to recompute it from result.npz")
+    if isinstance(got.get(HASH_KEY), str) and got[HASH_KEY] != digest:
+        return recomputed()  # the summary of the result.npz that was replaced
+    if check:
+        bad = _misshapen({**summarize(Result.load(folder)), HASH_KEY: digest}, got, "")
+        if bad:
+            raise ResultFileError(path, f"{bad}; delete it to recompute it from result.npz")
+    got.pop(HASH_KEY, None)
     return got
 
 

@@ -7,7 +7,12 @@ folder)`` (both files), ``metrics.load_summary(folder)``.
 
 from __future__ import annotations
 
+import contextlib
+import hashlib
+import io
 import json
+import os
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -17,6 +22,48 @@ from pydrake.common.yaml import yaml_dump_typed
 from .scenario import Scenario, parse_scenario
 
 STATUSES = ("ok", "grasp_lost", "diverged", "interrupted")
+RESULT_FILE = "result.npz"
+_CHUNK = 1 << 20  # bytes per os.write
+
+
+def write_atomic(path: str | Path, data: bytes) -> None:
+    """Replaces `path` by `data` so that a reader, or a kill at any moment, sees the old file or
+    the new one whole: the bytes go to a temporary file in the same folder (os.write, fsync),
+    which os.replace then renames over `path`; the folder is fsync'ed so the rename lasts."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        try:
+            view = memoryview(data)
+            while view:
+                view = view[os.write(fd, view[:_CHUNK]):]
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+    _fsync_folder(path.parent)
+
+
+def file_sha256(path: str | Path) -> str:
+    """The sha256 (hex) of a file's bytes."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def _fsync_folder(folder: Path) -> None:
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:  # a platform without directory descriptors
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
 
 
 @dataclass
@@ -47,12 +94,19 @@ class Result:
         return self.scenario.simulation.backend
 
     def save(self, out_dir: str | Path) -> Path:
-        """Writes result.npz into out_dir (created); returns the folder. (metrics.save writes
-        summary.json beside it.)"""
+        """Writes result.npz into out_dir (created) atomically (write_atomic); returns the
+        folder. (metrics.save writes summary.json beside it.)"""
+        self.save_npz(out_dir)
+        return Path(out_dir)
+
+    def save_npz(self, out_dir: str | Path) -> str:
+        """Writes result.npz into out_dir (created) atomically; returns the sha256 (hex) of the
+        bytes written, which metrics.save records in summary.json to pair the two files."""
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
+        buffer = io.BytesIO()
         np.savez_compressed(
-            out / "result.npz", t=self.t, finger_state=self.finger_state,
+            buffer, t=self.t, finger_state=self.finger_state,
             object_state=self.object_state, torque=self.torque, gamma=self.gamma,
             contacts=self.contacts, energy=self.energy,
             scenario_yaml=np.array(yaml_dump_typed(self.scenario)),
@@ -60,7 +114,9 @@ class Result:
                 "status": self.status, "status_time": self.status_time,
                 "status_message": self.status_message, "wall_time_s": self.wall_time_s,
                 "initial_forces": self.initial_forces})))
-        return out
+        data = buffer.getvalue()
+        write_atomic(out / RESULT_FILE, data)
+        return hashlib.sha256(data).hexdigest()
 
     @staticmethod
     def load(out_dir: str | Path) -> Result:
@@ -70,7 +126,7 @@ class Result:
             ResultFileError: naming the file, when it is corrupt, truncated or wrong-shaped.
         """
         out = Path(out_dir)
-        npz = out / "result.npz"
+        npz = out / RESULT_FILE
         try:
             with np.load(npz, allow_pickle=False) as z:
                 arrays = {k: z[k] for k in z.files}

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import signal
+import threading
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -202,12 +205,50 @@ class _Monitor:
             self._bar.close()
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM or SIGHUP during simulate: ends the run as Ctrl-C does (status interrupted)."""
+
+    def __init__(self, signum: int):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+#: The signals that end a run as Ctrl-C does.
+STOP_SIGNALS = tuple(getattr(signal, n) for n in ("SIGTERM", "SIGHUP") if hasattr(signal, n))
+
+
+@contextmanager
+def _signals_interrupt():
+    """While inside: SIGTERM and SIGHUP raise Terminated (a KeyboardInterrupt), so that a
+    killed run keeps its data as Ctrl-C does; the previous handlers come back afterwards.
+
+    Only where Ctrl-C itself would interrupt: in the main thread (Python runs handlers there
+    only) and when SIGINT has Python's default handler. A process that leaves Ctrl-C to its
+    parent (a sweep's pool worker) leaves SIGTERM to it too: the parent stops it with SIGTERM.
+    """
+    if (threading.current_thread() is not threading.main_thread()
+            or signal.getsignal(signal.SIGINT) is not signal.default_int_handler):
+        yield
+        return
+
+    def handler(signum, frame):
+        raise Terminated(signum)
+
+    previous = {sig: signal.signal(sig, handler) for sig in STOP_SIGNALS}
+    try:
+        yield
+    finally:
+        for sig, old in previous.items():
+            signal.signal(sig, old)
+
+
 def simulate(scenario: Scenario, meshcat=None, progress: bool | None = None,
              realtime_rate: float = 0.0, html=None) -> Result:
     """Runs the scenario and returns its Result (metrics.summarize(result) reports on it).
 
     A run that loses a contact or diverges stops early with that status; everything logged up
-    to then is kept. Bad scenarios raise ScenarioError before anything runs.
+    to then is kept. So does Ctrl-C, SIGTERM or SIGHUP during the run (status interrupted;
+    _signals_interrupt says where). Bad scenarios raise ScenarioError before anything runs.
 
     Args:
         html: a path: record the run in Meshcat (a localhost one is started when `meshcat` is
@@ -228,10 +269,12 @@ def simulate(scenario: Scenario, meshcat=None, progress: bool | None = None,
     simulator.Initialize()
     t0 = time.perf_counter()
     try:
-        simulator.AdvanceTo(s.simulation.duration)
-    except KeyboardInterrupt:
+        with _signals_interrupt():
+            simulator.AdvanceTo(s.simulation.duration)
+    except KeyboardInterrupt as e:
+        by = f"by {e}" if isinstance(e, Terminated) else "by the user"
         monitor.status, monitor.status_time = "interrupted", context.get_time()
-        monitor.message = f"interrupted by the user at t = {context.get_time():.4f} s"
+        monitor.message = f"interrupted {by} at t = {context.get_time():.4f} s"
     except RuntimeError as e:
         if monitor.status == "ok":
             monitor.status, monitor.status_time = "diverged", context.get_time()
