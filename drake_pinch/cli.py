@@ -145,6 +145,20 @@ def _apply_overrides(s, args):
     return scenario_variant(s, changes, force=getattr(args, "force", False))
 
 
+def _stop_signals_interrupt() -> None:
+    """kill (SIGTERM) and a closed terminal (SIGHUP) stop this command as Ctrl-C does:
+    KeyboardInterrupt, so that reproduce and sweep stop their worker processes and keep what
+    has finished. (`run` needs nothing here: sim.simulate handles them during the run.)"""
+    import signal
+
+    def _interrupt(signum, frame):
+        raise KeyboardInterrupt(signal.Signals(signum).name)
+
+    for name in ("SIGTERM", "SIGHUP"):
+        if hasattr(signal, name):
+            signal.signal(getattr(signal, name), _interrupt)
+
+
 def cmd_list(args) -> int:
     from .scenario import load_scenario, preset_names
 
@@ -248,6 +262,7 @@ def cmd_reproduce(args) -> int:
     why = _output_folder(out, "--out")
     if why:
         return _fail(why)
+    _stop_signals_interrupt()
     try:
         statuses = reproduce(out, backends, jobs, html=args.html, only=args.only)
     except ValueError as e:
@@ -286,12 +301,7 @@ def cmd_sweep(args) -> int:
         return _fail(str(e))
     out = Path(args.out) if args.out else Path("runs") / f"sweep-{spec.name}"
     jobs = args.jobs or max(1, os.cpu_count() or 1)
-    import signal
-
-    def _terminate(signum, frame):  # kill/SIGTERM: stop the workers as Ctrl-C does
-        raise KeyboardInterrupt
-
-    signal.signal(signal.SIGTERM, _terminate)
+    _stop_signals_interrupt()
     try:
         outcome = sweep(spec, out, engine=args.engine, jobs=jobs, scheduler=args.scheduler,
                         resume=args.resume, keep_runs=args.keep_runs)

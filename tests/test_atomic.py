@@ -150,3 +150,53 @@ def test_a_signal_ends_a_run_as_ctrl_c_does(tmp_path, sig):
     # the data up to the signal: samples on the log clock up to the interruption
     assert len(result.t) > 10 and result.t[-1] == pytest.approx(result.status_time, abs=5e-3)
     assert np.all(np.isfinite(result.finger_state))
+
+
+def _children(pid: int) -> set[int]:
+    """The live processes whose parent is `pid` (Linux /proc)."""
+    out = set()
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as fh:
+                    fields = fh.read().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == pid and fields[0] != "Z":
+                out.add(int(entry))
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc"), reason="reads the process table from /proc")
+def test_sigterm_stops_reproduce_and_its_workers(tmp_path):
+    """reproduce runs its cases in worker processes: SIGTERM stops it as Ctrl-C does (exit 3)
+    and takes the workers with it, instead of leaving them running the case (20 s simulated)."""
+    p = subprocess.Popen(
+        [sys.executable, "-m", "drake_pinch.cli", "reproduce", "--backend", "rolling",
+         "--only", "parallel-gamma45-rolling", "--jobs", "1", "--out", str(tmp_path / "r")],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        env={**os.environ, "MPLBACKEND": "Agg"})
+    deadline = time.monotonic() + 120
+    workers = set()
+    while not workers and time.monotonic() < deadline and p.poll() is None:
+        time.sleep(0.2)
+        workers = _children(p.pid)
+    assert workers, "reproduce started no worker"
+    time.sleep(4.0)  # the worker is importing pydrake or running the case
+    workers = _children(p.pid) | workers
+    p.send_signal(signal.SIGTERM)
+    _, stderr = p.communicate(timeout=60)
+    assert p.returncode == 3, stderr
+    assert "interrupted" in stderr
+    deadline = time.monotonic() + 10
+    while any(_alive(w) for w in workers) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert not any(_alive(w) for w in workers), "a worker outlived reproduce"
