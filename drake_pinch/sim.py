@@ -150,8 +150,19 @@ def make_simulator(pd: PinchDiagram, s: Scenario, realtime_rate: float = 0.0):
     return simulator, context, init
 
 
+#: Largest simulated time between two checks of the state and the contacts (s), whatever the
+#: log period: the monitor checks at the first simulator step at or after each multiple (a
+#: discrete plant's step, 4 ms by default, is coarser: it checks every step).
+CHECK_PERIOD = 1e-3
+
+
 class _Monitor:
-    """Stops a run on NaN or on a lost contact, and reports progress."""
+    """Stops a run on NaN or on a lost contact, and reports progress.
+
+    Called after every simulator step (a discrete plant's step, an integrator's step, a log
+    time); the checks run at least every CHECK_PERIOD of simulated time, independent of
+    simulation.log_period, and a loss is reported at the first check that saw the gap.
+    """
 
     def __init__(self, pd: PinchDiagram, s: Scenario, progress: bool):
         self.pd, self.s, self.progress = pd, s, progress
@@ -159,41 +170,60 @@ class _Monitor:
         self.gap_since = None
         self.t_wall0 = time.perf_counter()
         self.last_print = -1.0
-        # The contact check runs once per log period, not at every integrator step: on the
-        # continuous backend, evaluating the contacts costs a full dynamics evaluation.
-        self.period = s.simulation.log_period
         self.next_check = 0.0
+        h = pd.ports
+        # The cheapest port that tells whether each tip touches: the backend's "gaps" (Δx per
+        # tip) where it has one, else Δx of the full contact sample.
+        if h.gaps is not None:
+            self._gap_port, self._dx = h.gaps, [0, 1]
+        else:
+            self._gap_port, self._dx = h.contacts, [CONTACT_SIZE * i + 6 for i in range(2)]
 
     def __call__(self, root_context):
         t = root_context.get_time()
         if t < self.next_check:
             return EventStatus.Succeeded()
-        self.next_check = t + self.period
-        h = self.pd.ports
-        x = h.finger_state.Eval(h.finger_state.get_system().GetMyContextFromRoot(root_context))
-        xo = h.object_state.Eval(h.object_state.get_system().GetMyContextFromRoot(root_context))
-        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(xo))):
-            self.status, self.status_time = "diverged", t
-            self.message = f"the state became NaN/inf at t = {t:.4f} s"
-            return EventStatus.ReachedTermination(None, self.message)
-        c = h.contacts.Eval(h.contacts.get_system().GetMyContextFromRoot(root_context))
-        gaps = [c[i * CONTACT_SIZE + 6] < 0 for i in range(2)]
-        if any(gaps):
-            self.gap_since = t if self.gap_since is None else self.gap_since
-            if t - self.gap_since >= GAP_GRACE_S:
-                which = " and ".join(f"tip {i + 1}" for i in range(2) if gaps[i])
-                self.status, self.status_time = "grasp_lost", self.gap_since
-                self.message = (f"{which} lost contact with the object at "
-                                f"t = {self.gap_since:.4f} s")
-                return EventStatus.ReachedTermination(None, self.message)
-        else:
-            self.gap_since = None
+        # (less a hair: a check lands on the log times of a log period <= CHECK_PERIOD, where
+        # the loggers have just evaluated the contacts and the check reads them from the cache)
+        self.next_check = t + CHECK_PERIOD * (1 - 1e-6)
+        stop = self._check_state(root_context, t) or self._check_contacts(root_context, t)
+        if stop:
+            return stop
         if self.progress:
             wall = time.perf_counter() - self.t_wall0
             if wall - self.last_print >= 0.5:
                 self.last_print = wall
                 self._print(t, wall)
         return EventStatus.Succeeded()
+
+    @staticmethod
+    def _eval(port, root_context):
+        return port.Eval(port.get_system().GetMyContextFromRoot(root_context))
+
+    def _check_state(self, root_context, t):
+        """ReachedTermination when the state holds NaN/inf, else None."""
+        h = self.pd.ports
+        x, xo = self._eval(h.finger_state, root_context), self._eval(h.object_state, root_context)
+        if np.all(np.isfinite(x)) and np.all(np.isfinite(xo)):
+            return None
+        self.status, self.status_time = "diverged", t
+        self.message = f"the state became NaN/inf at t = {t:.4f} s"
+        return EventStatus.ReachedTermination(None, self.message)
+
+    def _check_contacts(self, root_context, t):
+        """ReachedTermination when a tip has been off its face (Δx < 0) for GAP_GRACE_S."""
+        dx = self._eval(self._gap_port, root_context)
+        gaps = [dx[k] < 0 for k in self._dx]
+        if not any(gaps):
+            self.gap_since = None
+            return None
+        self.gap_since = t if self.gap_since is None else self.gap_since
+        if t - self.gap_since < GAP_GRACE_S:
+            return None
+        which = " and ".join(f"tip {i + 1}" for i in range(2) if gaps[i])
+        self.status, self.status_time = "grasp_lost", self.gap_since
+        self.message = f"{which} lost contact with the object at t = {self.gap_since:.4f} s"
+        return EventStatus.ReachedTermination(None, self.message)
 
     def _print(self, t, wall, end=""):
         from .progress import Progress  # tqdm; no carriage returns off a terminal

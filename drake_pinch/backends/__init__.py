@@ -13,6 +13,7 @@ Port contract (all vectors, SI units, frame {P}):
     object_state (6):  [x_o, y_o, θ_o, ẋ_o, ẏ_o, θ̇_o] (object COM and angle in the grasp plane)
     contacts (14):     per tip i = 1, 2, CONTACT_FIELDS (7 numbers), tip 1 first
     torque input (6):  joint torques [u1; u2] for the joints of finger_state
+    gaps (2), optional: [Δx_1, Δx_2], the contacts' "dx" fields alone (a cheap loss check)
 
 Adding a plant: write ``backends/<name>.py`` with a Backend subclass and add one line to
 ``_REGISTRY`` below (or call :func:`register_backend` from your own code).
@@ -44,6 +45,10 @@ class PlantPorts:
         scene_graph: the SceneGraph holding the bodies' geometry (drawn by Meshcat), or None.
         plant: the simulated MultibodyPlant, where the backend is one (its contact results feed
             Drake's ContactVisualizer), else None.
+        gaps: optional output port (2): Δx_i per tip, the same numbers as the "dx" fields of
+            contacts, computed without the rest of the contact sample; the run's grasp-loss
+            check (sim.py) reads it at every plant step where the backend has one (else it
+            reads contacts). Export it where contacts costs more than the geometry.
     """
 
     torque_input: object
@@ -52,6 +57,7 @@ class PlantPorts:
     contacts: object
     scene_graph: object = None
     plant: object = None
+    gaps: object = None
 
 
 @dataclass
@@ -100,7 +106,9 @@ class Backend(ABC):
         """Sets the integrator (continuous plants); call before Initialize(). Default: none."""
 
     def log_period(self, requested: float) -> float:
-        """The logging period actually used for a requested one (s)."""
+        """The logging period actually used for a requested one (s): a discrete plant logs
+        at least one plant step apart (its state is held between steps; a finer log would only
+        repeat it). The run's checks do not depend on it (sim.CHECK_PERIOD)."""
         return requested
 
     @abstractmethod

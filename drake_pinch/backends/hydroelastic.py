@@ -185,11 +185,14 @@ class HydroelasticBackend(Backend):
             contacts=reporter.GetOutputPort("contacts"),
             scene_graph=scene_graph,
             plant=plant,
+            gaps=reporter.GetOutputPort("gaps"),
         )
         return self.ports
 
     def log_period(self, requested: float) -> float:
-        # A discrete plant's state changes once per step: a finer log repeats samples.
+        # A discrete plant's state changes once per step: a finer log would repeat each held
+        # sample (4x the samples and simulator stops at the default 1 ms for no information),
+        # so the log is at most one sample per step; Result.t is the clock actually used.
         return max(requested, self.scenario.simulation.plant.time_step)
 
     def nominal_depth(self, force: float) -> float:
