@@ -75,9 +75,10 @@ def _task(case: Case, out: Path, html: bool) -> dict:
 def run_cases(todo: list[Case], out: Path, jobs: int, html: bool = False) -> dict[str, str]:
     """Runs the cases on the sweep runner's local pool (spawn-safe, `jobs` processes) with its
     progress bar; returns {case name: status} ("error: ..." for a case that raised)."""
-    from .sweep import Progress, run_tasks
+    from .progress import Progress
+    from .sweep import run_tasks
 
-    progress = Progress(len(todo), unit="case")
+    progress = Progress(len(todo), "  ", "cases")
     try:
         rows = run_tasks([_task(c, out, html) for c in todo], "local", max(1, jobs),
                          progress=progress)

@@ -60,6 +60,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .progress import Progress
 from .scenario import Scenario, ScenarioError, _parse_path, _yaml11_float, load_scenario, validate
 from .scenario import set_field as _set_field
 
@@ -683,46 +684,6 @@ def results(tasks: list[dict], engine: str = "local", jobs: int = 1,
     return _local_results(tasks, jobs)
 
 
-class Progress:
-    """done/total, failures and ETA: a tqdm bar on a terminal, plain lines otherwise (no
-    carriage returns in a log file)."""
-
-    def __init__(self, total: int, initial: int = 0, unit: str = "run", file=None):
-        from tqdm import tqdm
-
-        self.file = file or sys.stderr
-        self.tty = hasattr(self.file, "isatty") and self.file.isatty()
-        self.total, self.done, self.failed = total, initial, 0
-        self.t0 = time.perf_counter()
-        self.last_line = -1e9
-        self.start = initial
-        self.unit = unit
-        self._fmt = tqdm.format_meter
-        self.bar = tqdm(total=total, initial=initial, unit=unit, file=self.file,
-                        dynamic_ncols=True) if self.tty else None
-
-    def update(self, failed: bool, note: str = "") -> None:
-        self.done += 1
-        self.failed += bool(failed)
-        if self.bar is not None:
-            self.bar.set_postfix_str(f"{self.failed} failed", refresh=False)
-            self.bar.update(1)
-            return
-        now = time.perf_counter()
-        if now - self.last_line >= 10 or self.done == self.total:
-            self.last_line = now
-            line = self._fmt(self.done, self.total, now - self.t0, unit=self.unit,
-                             initial=self.start, postfix=f"{self.failed} failed",
-                             bar_format="{n_fmt}/{total_fmt} {unit}s ({percentage:.0f}%), "
-                                        "{elapsed} elapsed, ETA {remaining}{postfix}")
-            self.file.write(f"  {line}{'; ' + note if note else ''}\n")
-            self.file.flush()
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
-
-
 # ----------------------------------------------------------------------------------------------
 # The table
 
@@ -872,7 +833,7 @@ def sweep(spec: Spec, out: Path, engine: str = "local", jobs: int = 1,
               "keep": str(out / "runs" / f"{r.index:05d}-{r.hash[:12]}") if keep_runs else None,
               "values": r.values} for r in todo]
     by_hash = {r.hash: r for r in todo}
-    progress = Progress(len(spec.runs), initial=skipped, file=log)
+    progress = Progress(len(spec.runs), "  ", "runs", stream=log, initial=skipped)
     t0 = time.perf_counter()
     failed = 0
 
