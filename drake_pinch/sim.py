@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import signal
 import threading
 import time
@@ -193,7 +194,8 @@ class _Monitor:
             wall = time.perf_counter() - self.t_wall0
             if wall - self.last_print >= 0.5:
                 self.last_print = wall
-                self._print(t, wall)
+                with contextlib.suppress(OSError):  # stderr gone (a closed terminal)
+                    self._print(t, wall)
         return EventStatus.Succeeded()
 
     @staticmethod
@@ -312,7 +314,9 @@ def simulate(scenario: Scenario, meshcat=None, progress: bool | None = None,
             monitor.message = f"the simulation failed at t = {context.get_time():.4f} s: {first}"
     wall = time.perf_counter() - t0
     if progress:
-        monitor._print(context.get_time(), wall, end="\n")
+        # a closed terminal (SIGHUP) makes stderr fail: the run's data still comes back
+        with contextlib.suppress(OSError):
+            monitor._print(context.get_time(), wall, end="\n")
     if html is not None:
         pd.visualization.write_html(html)
     result = result_from_logs(pd, context, s, init, status=monitor.status,
