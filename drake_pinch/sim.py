@@ -249,24 +249,29 @@ class Terminated(KeyboardInterrupt):
 STOP_SIGNALS = tuple(getattr(signal, n) for n in ("SIGTERM", "SIGHUP") if hasattr(signal, n))
 
 
+#: False in a process whose signals belong to its parent: a sweep's pool worker, which the
+#: parent stops with SIGTERM (drake_pinch.sweep sets it in the worker's initializer).
+END_RUN_ON_SIGNALS = True
+
+
 @contextmanager
 def _signals_interrupt():
     """While inside: SIGTERM and SIGHUP raise Terminated (a KeyboardInterrupt), so that a
     killed run keeps its data as Ctrl-C does; the previous handlers come back afterwards.
 
-    Only where Ctrl-C itself would interrupt: in the main thread (Python runs handlers there
-    only) and when SIGINT has Python's default handler. A process that leaves Ctrl-C to its
-    parent (a sweep's pool worker) leaves SIGTERM to it too: the parent stops it with SIGTERM.
+    Only in the main thread (Python runs handlers there only), for a signal whose handler is
+    still the default one (an ignored SIGHUP, as under nohup, stays ignored; a caller's own
+    handler stays), and where END_RUN_ON_SIGNALS is true.
     """
-    if (threading.current_thread() is not threading.main_thread()
-            or signal.getsignal(signal.SIGINT) is not signal.default_int_handler):
+    if not END_RUN_ON_SIGNALS or threading.current_thread() is not threading.main_thread():
         yield
         return
 
     def handler(signum, frame):
         raise Terminated(signum)
 
-    previous = {sig: signal.signal(sig, handler) for sig in STOP_SIGNALS}
+    previous = {sig: signal.signal(sig, handler) for sig in STOP_SIGNALS
+                if signal.getsignal(sig) is signal.SIG_DFL}
     try:
         yield
     finally:

@@ -582,10 +582,14 @@ def execute(task: dict) -> dict:
 
 def _ignore_sigint() -> None:
     """Pool workers leave Ctrl-C to the parent, which stops them (a run interrupted in a worker
-    would otherwise come back as a row with status 'interrupted')."""
+    would otherwise come back as a row with status 'interrupted'); and SIGTERM, the parent's
+    way to stop them, keeps its default action in the runs (sim.END_RUN_ON_SIGNALS)."""
     import signal
 
+    from . import sim
+
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    sim.END_RUN_ON_SIGNALS = False
 
 
 RUNS_PER_POOL = 50  # per worker: a fresh pool after that many runs (see _local_results)

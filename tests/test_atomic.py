@@ -117,16 +117,23 @@ def test_summary_json_pairs_with_its_result_npz(case, tmp_path):
     assert metrics.load_summary(a)["scenario"] == "paper-trapezoid"
 
 
+def _default_signals():
+    """In the child before exec: the default dispositions, whatever this test process (or its
+    own parent) set (an ignored signal stays ignored across exec)."""
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, signal.SIG_DFL)
+
+
 def _run_until_started(tmp_path, duration: str):
     out = tmp_path / "run"
     p = subprocess.Popen(
         [sys.executable, "-m", "drake_pinch.cli", "run", "paper-parallel", "--duration",
          duration, "--out", str(out)], stderr=subprocess.PIPE, stdout=subprocess.PIPE,
-        text=True, env={**os.environ, "MPLBACKEND": "Agg"})
+        text=True, env={**os.environ, "MPLBACKEND": "Agg"}, preexec_fn=_default_signals)
     lines = []
-    for line in p.stderr:  # the first progress line: the simulator is advancing
+    for line in p.stderr:  # the first progress bar line: the simulator is advancing
         lines.append(line)
-        if "s simulated" in line:
+        if "s simulated [" in line:
             break
     else:
         p.wait()
@@ -183,7 +190,7 @@ def test_sigterm_stops_reproduce_and_its_workers(tmp_path):
         [sys.executable, "-m", "drake_pinch.cli", "reproduce", "--backend", "rolling",
          "--only", "parallel-gamma45-rolling", "--jobs", "1", "--out", str(tmp_path / "r")],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-        env={**os.environ, "MPLBACKEND": "Agg"})
+        env={**os.environ, "MPLBACKEND": "Agg"}, preexec_fn=_default_signals)
     deadline = time.monotonic() + 120
     workers = set()
     while not workers and time.monotonic() < deadline and p.poll() is None:

@@ -6,7 +6,7 @@ import pytest
 
 from drake_pinch import metrics
 from drake_pinch.cli import main
-from drake_pinch.result import Result
+from drake_pinch.result import Result, file_sha256
 from drake_pinch.scenario import preset_names
 
 
@@ -22,7 +22,9 @@ def test_run_writes_result_summary_and_quicklook_and_summary_reads_them(tmp_path
     assert r.status == "ok" and r.t[-1] == pytest.approx(0.3, abs=0.01)
     assert r.scenario.controller.gamma.gamma_deg == 30.0
     summary = json.loads((out / "summary.json").read_text())
-    # summary.json is the summary of the saved time series (nothing else feeds it).
+    # summary.json is the summary of the saved time series (nothing else feeds it), paired
+    # with that result.npz by its hash.
+    assert summary.pop(metrics.HASH_KEY) == file_sha256(out / "result.npz")
     recomputed = json.loads(json.dumps(metrics.summarize(r)))
     assert summary == recomputed
     report = metrics.format_report(summary)
