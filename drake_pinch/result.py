@@ -34,6 +34,7 @@ def write_atomic(path: str | Path, data: bytes) -> None:
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         try:
+            os.fchmod(fd, 0o666 & ~_umask())  # mkstemp's 0600: the mode open() would give
             view = memoryview(data)
             while view:
                 view = view[os.write(fd, view[:_CHUNK]):]
@@ -46,6 +47,12 @@ def write_atomic(path: str | Path, data: bytes) -> None:
             os.unlink(tmp)
         raise
     _fsync_folder(path.parent)
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def file_sha256(path: str | Path) -> str:

@@ -111,6 +111,10 @@ def test_summary_json_pairs_with_its_result_npz(case, tmp_path):
     metrics.save(case("paper-parallel", duration=0.05), a)
     metrics.save(case("paper-trapezoid", duration=0.05), b)
     written = json.loads((a / "summary.json").read_text())
+    umask = os.umask(0)
+    os.umask(umask)
+    for name in ("result.npz", "summary.json"):  # not the temporary file's 0600
+        assert (a / name).stat().st_mode & 0o777 == 0o666 & ~umask, name
     assert len(written[metrics.HASH_KEY]) == 64 and metrics.HASH_KEY not in metrics.load_summary(a)
     shutil.copy(b / "result.npz", a / "result.npz")
     assert metrics.load_summary(a) == metrics.load_summary(b)
