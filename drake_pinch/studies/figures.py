@@ -226,6 +226,35 @@ def _edges(centres, log: bool = False) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------------------------------
+def _map(xs, ys, M, xlabel: str, ylabel: str, label: str, cmap: str, log_x: bool = False,
+         star=None, title: str | None = None, ylabels=None) -> Figure:
+    """A heat map of M (len(ys) × len(xs)) over the axis values, each cell labelled with its
+    value; red where M is NaN (nothing to show in that run); `star` marks a point; `ylabels`
+    draws the rows as equal cells labelled with them (ys then are their indices)."""
+    fig = Figure(figsize=(6.6, 5.0), layout="constrained")
+    ax = fig.add_subplot()
+    ax.set_facecolor("tab:red")
+    mesh = ax.pcolormesh(_edges(xs, log=log_x), _edges(ys), np.ma.masked_invalid(M), cmap=cmap)
+    fig.colorbar(mesh, ax=ax, label=label)
+    for i in range(len(ys)):
+        for j in range(len(xs)):
+            if np.isfinite(M[i, j]):
+                light = mesh.norm(M[i, j]) > 0.6  # the colour maps end light
+                ax.text(xs[j], ys[i], f"{M[i, j]:.2g}", ha="center", va="center",
+                        fontsize=7, color="k" if light else "w")
+    if log_x:
+        ax.set_xscale("log")
+    if star is not None:
+        ax.plot(*star[:2], marker="*", ms=14, mfc="gold", mec="k", ls="none", label=star[2])
+        ax.legend(loc="upper right", fontsize=8)
+    if ylabels is not None:
+        ax.set_yticks(list(ys), [str(v) for v in ylabels])
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title or label.split(" [")[0])
+    return fig
+
+
 def gains(out: Path, rows: list[dict]) -> list[Path]:
     kv = sorted({r["controller.k_v"] for r in rows})
     fd = sorted({r["controller.f_d"] for r in rows})
@@ -242,25 +271,10 @@ def gains(out: Path, rows: list[dict]) -> list[Path]:
                                   "viridis"),
                                  (A, "gains_force_angle.png",
                                   "peak force angle after 10 ms [deg]", "magma")):
-        fig = Figure(figsize=(6.6, 5.0), layout="constrained")
-        ax = fig.add_subplot()
-        ax.set_facecolor("tab:red")
-        mesh = ax.pcolormesh(_edges(kv, log=True), _edges(fd), np.ma.masked_invalid(M),
-                             cmap=cmap)
-        fig.colorbar(mesh, ax=ax, label=label)
-        for i in range(len(fd)):
-            for j in range(len(kv)):
-                if np.isfinite(M[i, j]):
-                    light = mesh.norm(M[i, j]) > 0.6  # the colour maps end light
-                    ax.text(kv[j], fd[i], f"{M[i, j]:.2g}", ha="center", va="center",
-                            fontsize=7, color="k" if light else "w")
-        ax.set_xscale("log")
-        ax.plot(0.005, 4.0, marker="*", ms=14, mfc="gold", mec="k", ls="none",
-                label="the paper's gains")
-        ax.legend(loc="upper right", fontsize=8)
-        ax.set_xlabel("joint damping k_v [N m s/rad]")
-        ax.set_ylabel("desired grasp force f_d [N]")
-        ax.set_title(label.split(" [")[0] + (" (red: none in the run)" if M is T else ""))
+        title = label.split(" [")[0] + (" (red: none in the run)" if M is T else "")
+        fig = _map(kv, fd, M, "joint damping k_v [N m s/rad]", "desired grasp force f_d [N]",
+                   label, cmap, log_x=True, star=(0.005, 4.0, "the paper's gains"),
+                   title=title)
         paths.append(_save(fig, out / name))
     head = ["f_d [N] \\ k_v [N m s/rad]", *[f"{k:.3g}" for k in kv]]
     md = ["# Gains: k_v × f_d", "",
@@ -276,7 +290,47 @@ def gains(out: Path, rows: list[dict]) -> list[Path]:
     return [*paths, out / "summary.md"]
 
 
-STUDIES = {"roa": roa, "robustness": robustness, "gains": gains}
+def sensing(out: Path, rows: list[dict]) -> list[Path]:
+    """Control period × encoder resolution → the final orientation error |φ2 − φ1 − γ_s| on
+    the parallel object (eq. 27 with φ0 = 0: γ_s itself) and the chatter, the largest joint
+    speed at the end of the run."""
+    per = sorted({r["digital.sample_period"] for r in rows})
+    res = sorted({r["digital.encoder_resolution_deg"] for r in rows})
+    E = np.full((len(res), len(per)), np.nan)
+    Q = np.full((len(res), len(per)), np.nan)
+    for r in rows:
+        i, j = res.index(r["digital.encoder_resolution_deg"]), per.index(r["digital.sample_period"])
+        if r["status"] == "ok" and r["rel_orientation_deg"] is not None:
+            E[i, j] = abs(r["rel_orientation_deg"] - r["gamma_s_deg"])
+            Q[i, j] = r["res_qdot_rad_s"]
+    ms = [p * 1e3 for p in per]
+    paths = []
+    for M, name, label, cmap in ((E, "sensing_orientation_error.png",
+                                  "final |φ2 − φ1 − γ_s| [deg]", "viridis"),
+                                 (Q, "sensing_chatter.png",
+                                  "largest joint speed at the end [rad/s]", "magma")):
+        rows_at = list(range(len(res)))
+        star = (1.0, res.index(0.0167), "the prototype's loop (Table IV)") \
+            if 0.0167 in res and 0.001 in per else None
+        fig = _map(ms, rows_at, M, "control period [ms] (zero-order hold)",
+                   "encoder resolution [deg] (0: exact)", label, cmap, log_x=True,
+                   star=star, ylabels=[f"{v:g}" for v in res])
+        paths.append(_save(fig, out / name))
+    head = ["resolution [deg] \\ period [ms]", *[f"{m:g}" for m in ms]]
+    md = ["# Sensing: control period × encoder resolution", "",
+          f"{len(rows)} hydroelastic runs of the parallel object (1 ms plant step, velocities "
+          "differenced from the sampled angles and filtered). Final |φ2 − φ1 − γ_s| [deg]:",
+          "", *_table(head, [[f"{v:g}", *[_fmt(E[i, j]) for j in range(len(per))]]
+                             for i, v in enumerate(res)]), "",
+          "Largest joint speed at the end [rad/s] (chatter):", "",
+          *_table(head, [[f"{v:g}", *[_fmt(Q[i, j]) for j in range(len(per))]]
+                         for i, v in enumerate(res)]), "",
+          "Maps: " + ", ".join(f"`{p.name}`" for p in paths), ""]
+    (out / "summary.md").write_text("\n".join(md))
+    return [*paths, out / "summary.md"]
+
+
+STUDIES = {"roa": roa, "robustness": robustness, "gains": gains, "sensing": sensing}
 
 
 def draw_study(name: str, out: str | Path) -> list[Path]:
