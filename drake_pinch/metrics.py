@@ -24,6 +24,7 @@ import numpy as np
 from .backends import CONTACT_SIZE, backend_class
 from .kinematics import finger_models
 from .result import Result, ResultFileError
+from .settle import SETTLED
 
 
 def wrap(a):
@@ -79,7 +80,15 @@ def series(result: Result) -> Series:
             p_t[k, i], phi[k, i] = fingers[i].tip(X[k, 3 * i: 3 * i + 3])
     C = result.contacts.reshape(N, 2, CONTACT_SIZE)
     f, lam = C[:, :, 0], C[:, :, 1]
-    c, n, dx = C[:, :, 2:4], C[:, :, 4:6], C[:, :, 6]
+    c, n, dx = C[:, :, 2:4].copy(), C[:, :, 4:6].copy(), C[:, :, 6].copy()
+    # A tip without contact at a sample (f <= 0 or dx <= 0: a lost contact, or the first
+    # sample of a discrete plant, whose contact results are empty: f = λ = 0, c NaN) has no
+    # contact point, normal or deformation there: NaN, and so is every quantity built on them
+    # (φ0, α, φ_f, β, eq. 27, parallelism, Δf, Δλ, ΔN) and its force angle: null in summary.json,
+    # "n/a" in the report, a gap in the figures. Its forces stay (zero is a value).
+    with np.errstate(invalid="ignore"):
+        gone = ~((f > 0) & (dx > 0))
+    c[gone], n[gone], dx[gone] = np.nan, np.nan, np.nan
     t_dir = np.stack([-n[..., 1], n[..., 0]], axis=-1)
     d = p_t[:, 1] - p_t[:, 0]
     u = d / np.linalg.norm(d, axis=1, keepdims=True)
@@ -102,7 +111,7 @@ def series(result: Result) -> Series:
     d_N = sign * fd * ((r - dx) * ut - r * np.sin(phi_ctrl)[:, None])
     S_N = fd * _cross(cc, u)
     with np.errstate(invalid="ignore", divide="ignore"):
-        force_angle = np.arctan2(lam, f)
+        force_angle = np.where(gone, np.nan, np.arctan2(lam, f))
     return Series(result.t, p_t, phi, f, lam, c, n, dx, u, phi0, alpha, phi_f, beta, rel,
                   phi_ctrl, residual27, parallelism, np.hypot(f, lam), force_angle, d_f, d_lam,
                   d_N, S_N, X[:, 6:12], result.object_state[:, 3:6])
@@ -172,15 +181,40 @@ def equilibrium_report(result: Result, ser: Series | None = None,
 
 def settling_time(result: Result, ser: Series | None = None,
                   rels: list[Relation] | None = None) -> float | None:
-    """First time after which every relation of the report stays within its tolerance (None
-    when they do not all hold at the last sample, i.e. exactly when the report fails)."""
+    """First time after which every relation of the report stays within its tolerance, when
+    the run has settled by drake_pinch.settle's rule (settle.judge over the last hold window:
+    every relation held for the whole window, no residual creeping out of its tolerance and
+    no angle drifting within the horizon); None otherwise (the report fails, the relations
+    held for less than the hold window, or something creeps)."""
+    return settle_verdict(result, ser, rels)[0]
+
+
+def settle_verdict(result: Result, ser: Series | None = None,
+                   rels: list[Relation] | None = None) -> tuple[float | None, str]:
+    """(settling time or None, why not settled: "" when settled), by drake_pinch.settle."""
+    from .settle import angle_limit_rad, gamma_change, judge, pose_of
+
+    ser = ser or series(result)
     rels = rels if rels is not None else relations(result, ser)
+    cfg = result.scenario.simulation.settle
     t = result.t
+    if len(t) == 0:
+        return None, "nothing was logged"
     ok = np.all([r.holds for r in rels], axis=0)
     if not ok[-1]:
-        return None
+        return None, "the report fails at the last sample"
     bad = np.nonzero(~ok)[0]
-    return float(t[bad[-1] + 1]) if len(bad) else float(t[0])
+    t_s = float(t[bad[-1] + 1]) if len(bad) else float(t[0])
+    window = t >= t[-1] - cfg.hold * (1 + 1e-9)
+    v = judge(t[window], np.stack([r.residual[window] for r in rels], axis=1),
+              [r.tolerance for r in rels], [r.name for r in rels],
+              pose_of(result.finger_state[window], result.object_state[window]),
+              cfg.hold, cfg.horizon, angle_limit_rad(tolerances(result)),
+              gamma_change(result.scenario, float(t[-1])))
+    if t[-1] - t_s < cfg.hold * (1 - 1e-9):
+        return None, (f"every relation within tolerance only since t = {t_s:.3f} s, less "
+                      f"than the {cfg.hold:g} s hold window")
+    return (t_s, "") if v.settled else (None, v.reason)
 
 
 def summarize(result: Result) -> dict:
@@ -197,6 +231,12 @@ def summarize(result: Result) -> dict:
     k = -1
     rels = relations(result, ser)
     report = equilibrium_report(result, rels=rels)
+    t_settle, creep = settle_verdict(result, ser, rels)
+    eq_ok = all(v["ok"] for v in report.values())
+    # The settle stop (simulation.settle) leaves status ok and its message.
+    stopped_settled = result.status == "ok" and result.status_message.startswith(SETTLED)
+    verdict = ("stopped" if result.status != "ok" else "not_reached" if not eq_ok
+               else "reached" if t_settle is not None else "not_settled")
     return finite({
         "scenario": s.name,
         "backend": result.backend,
@@ -209,9 +249,12 @@ def summarize(result: Result) -> dict:
         "initial_force": result.initial_forces,
         "max_force_angle_deg": fa,
         "max_force_angle_after_10ms_deg": fa10,
-        "settling_time": settling_time(result, rels=rels),
+        "settling_time": t_settle,
         "equilibrium": report,
-        "equilibrium_ok": all(v["ok"] for v in report.values()),
+        "equilibrium_ok": eq_ok,
+        "verdict": verdict,  # reached, not_settled, not_reached or stopped (VERDICTS)
+        "not_settled_because": creep or None,
+        "stopped_settled": stopped_settled,
         "final": {
             "contact_force": ser.f_c[k].tolist(),
             "normal_force": ser.f[k].tolist(),
@@ -336,4 +379,34 @@ def format_report(summary: dict) -> str:
     lines.append(f"  max force angle {num(summary['max_force_angle_deg'], '.2f', ' deg')} "
                  f"({num(summary['max_force_angle_after_10ms_deg'], '.2f', ' deg')} after "
                  f"10 ms); settling time {num(summary['settling_time'], '.3f', ' s')}")
+    lines.append(verdict_line(summary))
     return "\n".join(lines)
+
+
+VERDICTS = {  # summary["verdict"] -> what it means (the last line of every report says it)
+    "reached": "the equilibrium of Section 4 is reached and settled",
+    "not_settled": "every relation within tolerance at the end, but not settled",
+    "not_reached": "some relation of the report fails at the end",
+    "stopped": "the run stopped early (status other than ok)",
+}
+
+
+def verdict_line(summary: dict) -> str:
+    """The report's last line: the verdict in words, so that a script (grep '^verdict:') and a
+    reader can tell; `drake-pinch run --check` exits 4 unless the verdict is 'reached'."""
+    v = summary.get("verdict")
+    if v == "stopped":
+        at = summary.get("status_time")
+        when = f" at t = {at:.3f} s" if at is not None else ""
+        msg = summary.get("status_message") or ""
+        return f"verdict: the run stopped early: {summary['status']}{when}" + \
+            (f" ({msg})" if msg else "")
+    if v == "not_reached":
+        bad = [k for k, e in summary["equilibrium"].items() if not e["ok"]]
+        return f"verdict: NOT reached: {'; '.join(bad)} fail"
+    if v == "not_settled":
+        return ("verdict: NOT settled: every relation within tolerance at the last sample, but "
+                f"{summary.get('not_settled_because') or 'not settled'}")
+    stop = " (stopped once settled)" if summary.get("stopped_settled") else ""
+    return ("verdict: the equilibrium of Section 4 is reached (every relation within "
+            f"tolerance since t = {summary['settling_time']:.3f} s, nothing creeping){stop}")

@@ -137,6 +137,21 @@ def _default_plant() -> MultibodyPlantConfig:
 SIMULATION_ALIASES = {"time_step": ("plant", "time_step"), "accuracy": ("simulator", "accuracy")}
 
 
+@dataclass
+class Settle:
+    """``simulation.settle``: the rule by which a run counts as settled (drake_pinch.settle:
+    every relation of the report within tolerance over the last ``hold`` seconds, and no
+    residual nor angle creeping out of it within ``horizon`` seconds at its fitted rate) and
+    the optional stop once it has: with ``enabled`` the run stops at the first check (every
+    ``period`` seconds of simulated time) where it has settled; ``simulation.duration`` is the
+    cap. Off by default for ``run``; ``reproduce`` turns it on."""
+
+    enabled: bool = False
+    hold: float = 1.0  # s
+    horizon: float = 10.0  # s
+    period: float = 0.01  # s
+
+
 @dataclass(eq=False)
 class Simulation:
     """How a run is simulated.
@@ -160,6 +175,7 @@ class Simulation:
     progress: bool = True
     time_step: float | None = None  # deprecated alias of plant.time_step (s)
     accuracy: float | None = None  # deprecated alias of simulator.accuracy
+    settle: Settle = field(default_factory=Settle)  # the stop once settled
 
     def __eq__(self, other) -> bool:
         # Drake's config classes compare by identity: compare their fields instead.
@@ -535,6 +551,7 @@ def validate(s: Scenario, force: bool = False) -> Scenario:
         raise ScenarioError(f"simulation.simulator.integration_scheme "
                             f"'{m.simulator.integration_scheme}' is unknown; allowed: "
                             f"{', '.join(schemes)}")
+    _check_settle(m.settle)
     if not force:
         _check_cost(s)
     return s
@@ -729,3 +746,12 @@ def scenario_variant(base: Scenario, changes: dict | None = None, force: bool = 
                         }.items():
         set_field(s, path, value)
     return validate(s, force=force)
+
+
+def _check_settle(st: Settle) -> None:
+    for name in ("hold", "horizon", "period"):
+        _positive(getattr(st, name), f"simulation.settle.{name}")
+    if st.period > st.hold:
+        raise ScenarioError(f"simulation.settle.period ({st.period:g} s) must be at most "
+                            f"simulation.settle.hold ({st.hold:g} s): the hold window needs "
+                            "at least two checks")

@@ -150,6 +150,8 @@ def make_simulator(pd: PinchDiagram, s: Scenario, realtime_rate: float = 0.0):
 class _Monitor:
     """Stops a run on NaN or on a lost contact, and reports progress."""
 
+    settle = None  # a settle.Settler: the optional stop once settled (simulate sets it)
+
     def __init__(self, pd: PinchDiagram, s: Scenario, progress: bool):
         self.pd, self.s, self.progress = pd, s, progress
         self.status, self.status_time, self.message = "ok", None, ""
@@ -185,6 +187,10 @@ class _Monitor:
                 return EventStatus.ReachedTermination(None, self.message)
         else:
             self.gap_since = None
+        # The optional stop once settled (drake_pinch.settle; status stays "ok").
+        if self.settle is not None and self.settle.update(t, root_context):
+            self.message = self.settle.message
+            return EventStatus.ReachedTermination(None, self.message)
         if self.progress:
             wall = time.perf_counter() - self.t_wall0
             if wall - self.last_print >= 0.5:
@@ -222,6 +228,9 @@ def simulate(scenario: Scenario, meshcat=None, progress: bool | None = None,
     pd = build_diagram(s, meshcat=meshcat)
     simulator, context, init = make_simulator(pd, s, realtime_rate)
     monitor = _Monitor(pd, s, progress)
+    from .settle import Settler
+
+    monitor.settle = Settler.for_run(pd, s)
     simulator.set_monitor(monitor)
     if html is not None:
         pd.visualization.start_recording()

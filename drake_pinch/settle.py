@@ -1,0 +1,192 @@
+"""When a run counts as settled, and the optional stop of a run once it has settled.
+
+The rule (``judge``), used by the report (metrics.settling_time, the verdict) and by the stop
+alike, over a hold window of H = ``simulation.settle.hold`` seconds (default 1 s) at the end:
+
+1. every relation of the equilibrium report (metrics.relations) holds at every sample of the
+   window (so the run must have held for at least H);
+2. no relation creeps out of its tolerance: each relation's residual r(t) is fitted linearly
+   over the window, r ≈ a + b t, and the fitted end value r_end + b·T must still lie within the
+   relation's tolerance, T = ``simulation.settle.horizon`` (default 10 s);
+3. nothing drifts: the joint angles and the object's angle are fitted linearly over the window
+   too, and each slope ω must give |ω|·T ≤ the tightest angle tolerance of the backend's report
+   (min of its parallel_deg and angle_deg entries: 0.1° on the hydroelastic tips, 1e-3° on the
+   rolling model). This catches a grasp that rolls along an equilibrium manifold: on the disk at
+   γ_s = 30° (hydroelastic) every relation holds and none of their residuals moves, but the
+   disk still turns at ~4.6e-4 rad/s (0.27° in 10 s) and the joints with it;
+4. the command does not move: γ_s(t + T) of the scenario's schedule differs from γ_s(t) by at
+   most that same angle (a transition's start, 90° held until t0 = 2 s, is not settled).
+
+Why these numbers: H = 1 s is about the settling time of the hydroelastic grasp (0.9-1.6 s on
+the presets) and ten of its 0.1 s velocity-loop time constants (k_v), long enough for a linear
+fit to average out the discrete plant's step noise (the fit's residual scatter is ~1e-6° over
+1 s). T = 10 s is ten hold windows: a reported equilibrium must stand, at its measured rate, for
+ten times as long as it was watched, and for as long as the paper's model takes to settle from
+its start (11-15 s, drake_pinch.reproduce). Measured (hydroelastic, 5 s, default settings): the
+parallel object at γ_s = 45° drifts 1.3e-4° in T (passes, ~750× margin); the disk at
+γ_s = 30° drifts 0.27° in T (fails, 2.7× over the 0.1° limit).
+
+The stop: with ``simulation.settle.enabled`` the simulator's monitor calls ``Settler.update``
+at each of its checks; every ``simulation.settle.period`` (default 10 ms) of simulated time the
+settler reads the current sample from the diagram's ports, computes the relations with
+metrics.relations (one sample at a time) and applies ``judge`` over the samples of the last
+hold window. ``simulation.duration`` is the cap.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+SETTLED = "settled:"  # how the status message of a run stopped by Settler begins
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """What judge found: settled (True/False) and, when not, why (one readable line)."""
+
+    settled: bool
+    reason: str = ""
+
+
+def angle_limit_rad(tolerances: dict) -> float:
+    """The drift allowed over the horizon (rule 3): the tightest angle tolerance, in rad."""
+    return float(np.radians(min(tolerances["parallel_deg"], tolerances["parallel_deg_other"],
+                                tolerances["angle_deg"], tolerances["angle_deg_other"])))
+
+
+def _slopes(t: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Least-squares line of each column of y (N, k) over t (N,): (slope, value at t[-1])."""
+    tc = t - t.mean()
+    den = float(np.sum(tc * tc))
+    if den <= 0:
+        return np.zeros(y.shape[1]), y[-1]
+    b = tc @ (y - y.mean(axis=0)) / den
+    return b, y.mean(axis=0) + b * (t[-1] - t.mean())
+
+
+def gamma_change(scenario, t: float) -> float:
+    """|γ_s(t + horizon) - γ_s(t)| (rad) of the scenario's schedule: rule 4's input."""
+    from .gamma import gamma_at
+
+    g, T = scenario.controller.gamma, scenario.simulation.settle.horizon
+    return abs(gamma_at(g, t + T) - gamma_at(g, t))
+
+
+def judge(t, residuals, tolerances, names, pose, hold: float, horizon: float,
+          angle_limit: float, gamma_ahead: float = 0.0) -> Verdict:
+    """The settling rule (module docstring) over samples t (N,) of the relations' residuals
+    (N, k) with their tolerances (k,) and names, and pose (N, m): the joint and object angles
+    (rad). The samples must already be those of the window to judge (t[-1] - t[0] ≈ hold).
+    gamma_ahead: how much γ_s will still change within the horizon (gamma_change, rad)."""
+    if gamma_ahead > angle_limit:
+        return Verdict(False, f"gamma_s will still change by {np.degrees(gamma_ahead):.2g} deg "
+                              f"within the {horizon:g} s horizon")
+    t = np.asarray(t, float)
+    R = np.asarray(residuals, float)
+    tol = np.asarray(tolerances, float)
+    if len(t) < 2 or t[-1] - t[0] < hold * (1 - 1e-9):
+        return Verdict(False, f"held less than the {hold:g} s hold window")
+    with np.errstate(invalid="ignore"):
+        ok = np.isfinite(R) & (np.abs(R) <= tol)
+    if not ok.all():
+        k = int(np.nonzero(~ok.all(axis=0))[0][0])
+        return Verdict(False, f"{names[k]} leaves its tolerance within the last {hold:g} s")
+    b, end = _slopes(t, R)
+    ahead = end + b * horizon
+    out = np.abs(ahead) > tol
+    if out.any():
+        k = int(np.argmax(np.abs(ahead) / tol))
+        gone = (np.sign(b[k]) * tol[k] - end[k]) / b[k] if b[k] != 0 else np.inf
+        return Verdict(False, f"{names[k]} creeps at {b[k]:+.2e}/s (residual {end[k]:+.3e} of "
+                              f"{tol[k]:.0e}): out of tolerance in {max(gone, 0):.2g} s, within "
+                              f"the {horizon:g} s horizon")
+    w, _ = _slopes(t, np.asarray(pose, float))
+    k = int(np.argmax(np.abs(w)))
+    if abs(w[k]) * horizon > angle_limit:
+        what = f"joint {k + 1}" if k < np.shape(pose)[1] - 1 else "the object"
+        return Verdict(False, f"{what} still turns at {w[k]:+.2e} rad/s: "
+                              f"{np.degrees(abs(w[k]) * horizon):.2g} deg in the {horizon:g} s "
+                              f"horizon, more than {np.degrees(angle_limit):.0e} deg")
+    return Verdict(True)
+
+
+def pose_of(finger_state: np.ndarray, object_state: np.ndarray) -> np.ndarray:
+    """(N, 7): the six joint angles and the object's angle, the pose rule 3 watches."""
+    return np.concatenate([np.atleast_2d(finger_state)[:, :6],
+                           np.atleast_2d(object_state)[:, 2:3]], axis=1)
+
+
+class Settler:
+    """The optional stop: `update(t, root_context)` is True once the run has settled (judge over
+    the last hold window of samples taken every `period`). Built by ``for_run`` (None when
+    the scenario's simulation.settle is off)."""
+
+    def __init__(self, pd, scenario):
+        from .backends import backend_class
+
+        cfg = scenario.simulation.settle
+        self.pd, self.s = pd, scenario
+        self.hold, self.horizon, self.period = cfg.hold, cfg.horizon, cfg.period
+        self.limit = angle_limit_rad(backend_class(scenario.simulation.backend).tolerances)
+        self.next_t = 0.0
+        self.t: list[float] = []
+        self.R: list[np.ndarray] = []
+        self.pose: list[np.ndarray] = []
+        self.names: list[str] = []
+        self.tol = None
+        self.settled_at = None
+
+    @classmethod
+    def for_run(cls, pd, scenario):
+        return cls(pd, scenario) if scenario.simulation.settle.enabled else None
+
+    def _sample(self, root_context):
+        """The current sample as a one-sample Result (the relations' own input)."""
+        from .result import Result
+
+        def read(port):
+            return np.array(port.Eval(port.get_system().GetMyContextFromRoot(root_context)),
+                            float)[None, :]
+
+        h = self.pd.ports
+        x, xo = read(h.finger_state), read(h.object_state)
+        return Result(self.s, t=np.array([root_context.get_time()]), finger_state=x,
+                      object_state=xo, torque=np.zeros((1, 6)),
+                      gamma=read(self.pd.gamma_port)[:, 0], contacts=read(h.contacts))
+
+    def update(self, t: float, root_context) -> bool:
+        if t + 1e-12 < self.next_t:
+            return False
+        self.next_t = t + self.period
+        from .metrics import relations
+
+        sample = self._sample(root_context)
+        rels = relations(sample)
+        r = np.array([rel.residual[0] for rel in rels])
+        if self.tol is None:
+            self.tol = np.array([rel.tolerance for rel in rels])
+            self.names = [rel.name for rel in rels]
+        with np.errstate(invalid="ignore"):
+            holds = bool(np.all(np.isfinite(r) & (np.abs(r) <= self.tol)))
+        if not holds:  # the hold window starts again after this sample
+            self.t, self.R, self.pose = [], [], []
+            return False
+        self.t.append(t)
+        self.R.append(r)
+        self.pose.append(pose_of(sample.finger_state, sample.object_state)[0])
+        while len(self.t) > 2 and self.t[-1] - self.t[1] >= self.hold:
+            del self.t[0], self.R[0], self.pose[0]  # keep just one hold window
+        if self.t[-1] - self.t[0] < self.hold * (1 - 1e-9):
+            return False
+        v = judge(self.t, self.R, self.tol, self.names, self.pose, self.hold, self.horizon,
+                  self.limit, gamma_change(self.s, t))
+        if v.settled:
+            self.settled_at = t
+        return v.settled
+
+    @property
+    def message(self) -> str:
+        return (f"{SETTLED} every relation held for {self.hold:g} s without creeping "
+                f"(stopped at t = {self.settled_at:.3f} s)")
