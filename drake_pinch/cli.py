@@ -13,7 +13,7 @@ from pathlib import Path
 
 from .text import printable, safe_folder_name
 
-EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT, EXIT_RUN_FAILED = 0, 1, 2, 3
+EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT, EXIT_RUN_FAILED, EXIT_NOT_SETTLED = 0, 1, 2, 3, 4
 
 
 def _fail(message: str, code: int = EXIT_BAD_INPUT) -> int:
@@ -193,6 +193,9 @@ def cmd_run(args) -> int:
     if result.status != "ok":
         return _fail(f"run stopped: {result.status_message} (data up to then kept in {out})",
                      EXIT_RUN_FAILED)
+    if args.check and summary["verdict"] != "reached":
+        return _fail(f"--check: the equilibrium is not reached and settled "
+                     f"({summary['verdict']}; see the verdict line above)", EXIT_NOT_SETTLED)
     return EXIT_OK
 
 
@@ -341,6 +344,10 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--html", metavar="FILE", type=_html_file,
                    help="also record the run in Meshcat (on localhost) and write it to FILE as "
                         "a standalone HTML page that plays from disk")
+    r.add_argument("--check", action="store_true",
+                   help="exit 4 unless the report's verdict is that the equilibrium is reached "
+                        "and settled (exit codes: 0 ok, 1 internal error, 2 bad input, 3 the "
+                        "run stopped early, 4 with --check: not reached or not settled)")
     r.set_defaults(func=cmd_run)
 
     v = sub.add_parser("view", parents=[common],

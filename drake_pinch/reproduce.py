@@ -21,9 +21,13 @@ from pathlib import Path
 
 OBJECTS = ("parallel", "trapezoid", "halfdisk", "disk")
 GAMMAS = (0.0, 45.0, 90.0)
-# Rolling: the paper's model settles in 11-15 s from the default ±4 mm contact offsets (its
-# rolling radius r - Δx is ~1 mm); the hydroelastic tips settle within ~2 s.
-DURATION = {"hydroelastic": 5.0, "rolling": 20.0}
+# Every case runs until it has settled (drake_pinch.settle: simulation.settle on, the relations
+# held for 1 s with nothing creeping within 10 s), or up to this cap (simulated seconds).
+# Rolling: the paper's model reaches its relations in 11-20 s from the default ±4 mm contact
+# offsets (its rolling radius r - Δx is ~1 mm), and the curved objects then still roll on
+# their equilibrium manifold for ~15 s more (τ ≈ 3 s) before nothing moves by 1e-3° in 10 s;
+# the hydroelastic tips settle within ~2 s.
+DURATION = {"hydroelastic": 5.0, "rolling": 40.0}
 BACKENDS = tuple(DURATION)  # the planar plants of Section 6 ("both")
 
 
@@ -57,7 +61,8 @@ def scenario_for(case: Case):
         g.kind, g.gamma_deg = "constant", case.gamma_deg
     s.name = case.name
     s.simulation.backend = case.backend
-    s.simulation.duration = DURATION[case.backend]
+    s.simulation.duration = DURATION[case.backend]  # the cap
+    s.simulation.settle.enabled = True
     s.simulation.progress = False
     return validate(s)
 
@@ -146,6 +151,8 @@ def write_tables(out: Path, todo: list[Case]) -> None:
             "max force angle after 10 ms [deg]": sm["max_force_angle_after_10ms_deg"],
             "settling time [s]": sm["settling_time"],
             "equilibrium ok": sm["equilibrium_ok"],
+            "verdict": sm.get("verdict"),  # reached: settled (drake_pinch.settle)
+            "ended at [s]": sm["duration"],
             "RTF": sm["real_time_factor"],
         })
     if not rows:
