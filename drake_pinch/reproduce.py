@@ -16,6 +16,7 @@ produce are the ellipse {h : hᵀ J_R J_Rᵀ h ≤ 1}, drawn at the midpoint of 
 from __future__ import annotations
 
 import csv
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -26,7 +27,13 @@ GAMMAS = (0.0, 45.0, 90.0)
 # Rolling: the paper's model reaches its relations in 11-20 s from the default ±4 mm contact
 # offsets (its rolling radius r - Δx is ~1 mm), and the curved objects then still roll on
 # their equilibrium manifold for ~15 s more (τ ≈ 3 s) before nothing moves by 1e-3° in 10 s;
-# the hydroelastic tips settle within ~2 s.
+# the hydroelastic tips settle within ~2 s. Measured (summary.md's verdict and "why not
+# settled" columns): on the rolling model the trapezoid converges with τ ≈ 10 s (its
+# relations still 2-12× their tolerances at 40 s) and would need ~70-90 s, the transitions
+# (γ_s from 2 s) still turn by 2e-6-3e-5 rad/s at 40 s; on the hydroelastic tips the disk at
+# γ_s = 0° and 90° keeps rolling along its equilibrium manifold (5.7e-4-1e-3 rad/s at 5 s:
+# never settles), and the half-disk at γ_s = 0° and its transition end 0.42° off eq. (27)
+# (tolerance 0.3°: never reached).
 DURATION = {"hydroelastic": 5.0, "rolling": 40.0}
 BACKENDS = tuple(DURATION)  # the planar plants of Section 6 ("both")
 
@@ -106,7 +113,14 @@ def reproduce(out: Path, backends, jobs: int, html: bool = False, only=None) -> 
     from .paper_figures import write_all
 
     write_all(out, load_results(out, todo))
-    write_tables(out, todo)
+    rows = write_tables(out, todo)
+    settled = [r for r in rows if r["verdict"] == "reached"]
+    print(f"{len(settled)} of {len(rows)} cases settled (simulation.settle); the others, at "
+          "their cap:", file=sys.stderr)
+    for r in rows:
+        if r["verdict"] != "reached":
+            print(f"  {r['case']}-{r['backend']}: {r['verdict']} at {r['ended at [s]']:.1f} s"
+                  f" ({r['why not settled'] or r['status']})", file=sys.stderr)
     return statuses
 
 
@@ -128,8 +142,9 @@ def load_results(out: Path, todo: list[Case]) -> dict:
             for c in saved_cases(out, todo)}
 
 
-def write_tables(out: Path, todo: list[Case]) -> None:
-    """summary.csv and summary.md from the saved cases' summaries (summary.json)."""
+def write_tables(out: Path, todo: list[Case]) -> list[dict]:
+    """summary.csv and summary.md from the saved cases' summaries (summary.json); returns
+    the rows."""
     from .metrics import load_summary
 
     rows = []
@@ -153,10 +168,11 @@ def write_tables(out: Path, todo: list[Case]) -> None:
             "equilibrium ok": sm["equilibrium_ok"],
             "verdict": sm.get("verdict"),  # reached: settled (drake_pinch.settle)
             "ended at [s]": sm["duration"],
+            "why not settled": sm.get("not_settled_because") or "",
             "RTF": sm["real_time_factor"],
         })
     if not rows:
-        return
+        return rows
     keys = list(rows[0])
     with open(out / "summary.csv", "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=keys)
@@ -172,3 +188,4 @@ def write_tables(out: Path, todo: list[Case]) -> None:
     lines += ["| " + " | ".join(fmt(r[k]) for k in keys) + " |" for r in rows]
     (out / "summary.md").write_text(
         "# Section 6 cases, final values\n\n" + "\n".join(lines) + "\n")
+    return rows
