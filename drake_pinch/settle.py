@@ -17,14 +17,16 @@ alike, over a hold window of H = ``simulation.settle.hold`` seconds (default 1 s
 4. the command does not move: γ_s(t + T) of the scenario's schedule differs from γ_s(t) by at
    most that same angle (a transition's start, 90° held until t0 = 2 s, is not settled).
 
-Why these numbers: H = 1 s is about the settling time of the hydroelastic grasp (0.9-1.6 s on
-the presets) and ten of its 0.1 s velocity-loop time constants (k_v), long enough for a linear
-fit to average out the discrete plant's step noise (the fit's residual scatter is ~1e-6° over
-1 s). T = 10 s is ten hold windows: a reported equilibrium must stand, at its measured rate, for
-ten times as long as it was watched, and for as long as the paper's model takes to settle from
-its start (11-15 s, drake_pinch.reproduce). Measured (hydroelastic, 5 s, default settings): the
-parallel object at γ_s = 45° drifts 1.3e-4° in T (passes, ~750× margin); the disk at
-γ_s = 30° drifts 0.27° in T (fails, 2.7× over the 0.1° limit).
+Why these numbers: H = 1 s is longer than the hydroelastic grasp takes to reach its relations
+(0.7-1.4 s on the presets), and long enough for a linear fit to average out the discrete
+plant's step noise (the fit's residual scatter is ~1e-6-1e-5° over 1 s, against tolerances of
+0.1-0.3°). T = 10 s is ten hold windows: a reported equilibrium must stand, at its measured
+rate, for ten times as long as it was watched, and about as long as the paper's model takes to
+reach its relations from its start (11-20 s, drake_pinch.reproduce). Measured (hydroelastic,
+5 s, default settings): the parallel object at γ_s = 45° turns by 1.3e-4° in T (passes,
+~750× margin); the disk at γ_s = 30° by 0.27° (fails, 2.7× over the 0.1° limit). On the rolling
+model the limit is 1e-3° in 10 s (1.7e-6 rad/s): the half-disk at γ_s = 0° reaches its relations
+at 18.5 s and then rolls on (τ ≈ 3 s) until 35.7 s.
 
 The stop: with ``simulation.settle.enabled`` the simulator's monitor calls ``Settler.update``
 at each of its checks; every ``simulation.settle.period`` (default 10 ms) of simulated time the

@@ -7,7 +7,7 @@ import pytest
 
 from drake_pinch.cli import main
 
-pytestmark = pytest.mark.slow  # two 20 s rolling runs
+pytestmark = pytest.mark.slow  # two rolling runs of 36-40 s
 
 
 def test_reproduce_writes_the_figures_and_tables(tmp_path, capsys, monkeypatch):
@@ -19,7 +19,8 @@ def test_reproduce_writes_the_figures_and_tables(tmp_path, capsys, monkeypatch):
     out = tmp_path / "repro"
     code = main(["reproduce", "--backend", "rolling", "--out", str(out), "--jobs", "2",
                  "--only", "halfdisk-gamma0-rolling", "halfdisk-transition-rolling"])
-    assert code == 0, capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert code == 0, err
     # The figures and tables load each case once (the tables read summary.json alone).
     assert sorted(p.name for p in loads) == ["halfdisk-gamma0-rolling",
                                              "halfdisk-transition-rolling"]
@@ -33,6 +34,16 @@ def test_reproduce_writes_the_figures_and_tables(tmp_path, capsys, monkeypatch):
     assert {r["case"] for r in rows} == {"halfdisk-gamma0", "halfdisk-transition"}
     for r in rows:
         assert r["status"] == "ok"
-        # The paper's model: contact forces at f_d = 4 N at the end of the 20 s runs.
+        # The paper's model: contact forces at f_d = 4 N at the end of the runs.
         assert abs(float(r["f_c1 [N]"]) - 4.0) < 1e-3
+        # Each case runs until settled (or to the 40 s cap), and says why when it did not.
+        assert (r["verdict"] == "reached") == (r["why not settled"] == "")
+        assert float(r["ended at [s]"]) <= 40.0 + 1e-9
+    by_case = {r["case"]: r for r in rows}
+    # γ_s = 0°: in tolerance from ~18.5 s, then the half-disk still rolls (τ ≈ 3 s) until it
+    # turns by less than 1e-3° in 10 s: settled and stopped at ~36 s, before the cap.
+    g0 = by_case["halfdisk-gamma0"]
+    assert g0["verdict"] == "reached", g0["why not settled"]
+    assert 15.0 < float(g0["settling time [s]"]) < 25.0 < float(g0["ended at [s]"]) < 40.0
+    assert "1 of 2 cases settled" in err or "2 of 2 cases settled" in err
     assert "| halfdisk-gamma0 | rolling | ok |" in (out / "summary.md").read_text()
