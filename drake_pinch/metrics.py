@@ -407,6 +407,8 @@ def verdict_line(summary: dict) -> str:
     if v == "not_settled":
         return ("verdict: NOT settled: every relation within tolerance at the last sample, but "
                 f"{summary.get('not_settled_because') or 'not settled'}")
+    if v != "reached":  # a summary.json from before verdicts
+        return "verdict: unknown (this summary has none: recompute it from result.npz)"
     stop = " (stopped once settled)" if summary.get("stopped_settled") else ""
     return ("verdict: the equilibrium of Section 4 is reached (every relation within "
             f"tolerance since t = {summary['settling_time']:.3f} s, nothing creeping){stop}")
