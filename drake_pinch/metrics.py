@@ -7,6 +7,9 @@ The summary is computed here from a Result's time series, never stored in the Re
     summary = metrics.save(result, folder)     # result.npz + summary.json; returns the summary
     summary = metrics.load_summary(folder)     # summary.json (recomputed if it is missing)
 
+Whether a run has settled is drake_pinch.settle's rule (settling_time, the summary's verdict
+and the report's last line use it); Settler applies it during a run (simulation.settle).
+
 Angle conventions (the paper's, Fig. 1): n_i is the inward object normal at contact i and
 R_ci = [n_i t_i]; φ0 is half the angle between the tangent lines, from eq. (3):
 φ0 = (∠n2 - ∠n1 - π)/2; the bisector frame {δ} has ∠δ = ∠n1 + φ0; α = ∠(c2 - c1) - ∠δ;
@@ -24,7 +27,7 @@ import numpy as np
 from .backends import CONTACT_SIZE, backend_class
 from .kinematics import finger_models
 from .result import Result, ResultFileError
-from .settle import SETTLED
+from .settle import SETTLED, angle_limit_rad, gamma_change, judge, pose_of
 
 
 def wrap(a):
@@ -192,8 +195,6 @@ def settling_time(result: Result, ser: Series | None = None,
 def settle_verdict(result: Result, ser: Series | None = None,
                    rels: list[Relation] | None = None) -> tuple[float | None, str]:
     """(settling time or None, why not settled: "" when settled), by drake_pinch.settle."""
-    from .settle import angle_limit_rad, gamma_change, judge, pose_of
-
     ser = ser or series(result)
     rels = rels if rels is not None else relations(result, ser)
     cfg = result.scenario.simulation.settle
@@ -215,6 +216,74 @@ def settle_verdict(result: Result, ser: Series | None = None,
         return None, (f"every relation within tolerance only since t = {t_s:.3f} s, less "
                       f"than the {cfg.hold:g} s hold window")
     return (t_s, "") if v.settled else (None, v.reason)
+
+
+class Settler:
+    """The optional stop: `update(t, root_context)` is True once the run has settled (judge over
+    the last hold window of samples taken every `period`). Built by ``for_run`` (None when
+    the scenario's simulation.settle is off)."""
+
+    def __init__(self, pd, scenario):
+        cfg = scenario.simulation.settle
+        self.pd, self.s = pd, scenario
+        self.hold, self.horizon, self.period = cfg.hold, cfg.horizon, cfg.period
+        self.limit = angle_limit_rad(backend_class(scenario.simulation.backend).tolerances)
+        self.next_t = 0.0
+        self.t: list[float] = []
+        self.R: list[np.ndarray] = []
+        self.pose: list[np.ndarray] = []
+        self.names: list[str] = []
+        self.tol = None
+        self.settled_at = None
+
+    @classmethod
+    def for_run(cls, pd, scenario):
+        return cls(pd, scenario) if scenario.simulation.settle.enabled else None
+
+    def _sample(self, root_context):
+        """The current sample as a one-sample Result (the relations' own input)."""
+        def read(port):
+            return np.array(port.Eval(port.get_system().GetMyContextFromRoot(root_context)),
+                            float)[None, :]
+
+        h = self.pd.ports
+        x, xo = read(h.finger_state), read(h.object_state)
+        return Result(self.s, t=np.array([root_context.get_time()]), finger_state=x,
+                      object_state=xo, torque=np.zeros((1, 6)),
+                      gamma=read(self.pd.gamma_port)[:, 0], contacts=read(h.contacts))
+
+    def update(self, t: float, root_context) -> bool:
+        if t + 1e-12 < self.next_t:
+            return False
+        self.next_t = t + self.period
+        sample = self._sample(root_context)
+        rels = relations(sample)
+        r = np.array([rel.residual[0] for rel in rels])
+        if self.tol is None:
+            self.tol = np.array([rel.tolerance for rel in rels])
+            self.names = [rel.name for rel in rels]
+        with np.errstate(invalid="ignore"):
+            holds = bool(np.all(np.isfinite(r) & (np.abs(r) <= self.tol)))
+        if not holds:  # the hold window starts again after this sample
+            self.t, self.R, self.pose = [], [], []
+            return False
+        self.t.append(t)
+        self.R.append(r)
+        self.pose.append(pose_of(sample.finger_state, sample.object_state)[0])
+        while len(self.t) > 2 and self.t[-1] - self.t[1] >= self.hold:
+            del self.t[0], self.R[0], self.pose[0]  # keep just one hold window
+        if self.t[-1] - self.t[0] < self.hold * (1 - 1e-9):
+            return False
+        v = judge(self.t, self.R, self.tol, self.names, self.pose, self.hold, self.horizon,
+                  self.limit, gamma_change(self.s, t))
+        if v.settled:
+            self.settled_at = t
+        return v.settled
+
+    @property
+    def message(self) -> str:
+        return (f"{SETTLED} every relation held for {self.hold:g} s without creeping "
+                f"(stopped at t = {self.settled_at:.3f} s)")
 
 
 def summarize(result: Result) -> dict:

@@ -28,7 +28,8 @@ reach its relations from its start (11-20 s, drake_pinch.reproduce). Measured (h
 model the limit is 1e-3° in 10 s (1.7e-6 rad/s): the half-disk at γ_s = 0° reaches its relations
 at 18.5 s and then rolls on (τ ≈ 3 s) until 35.7 s.
 
-The stop: with ``simulation.settle.enabled`` the simulator's monitor calls ``Settler.update``
+The stop: with ``simulation.settle.enabled`` the simulator's monitor calls
+``metrics.Settler.update`` (in metrics, beside the relations it computes)
 at each of its checks; every ``simulation.settle.period`` (default 10 ms) of simulated time the
 settler reads the current sample from the diagram's ports, computes the relations with
 metrics.relations (one sample at a time) and applies ``judge`` over the samples of the last
@@ -118,77 +119,3 @@ def pose_of(finger_state: np.ndarray, object_state: np.ndarray) -> np.ndarray:
     """(N, 7): the six joint angles and the object's angle, the pose rule 3 watches."""
     return np.concatenate([np.atleast_2d(finger_state)[:, :6],
                            np.atleast_2d(object_state)[:, 2:3]], axis=1)
-
-
-class Settler:
-    """The optional stop: `update(t, root_context)` is True once the run has settled (judge over
-    the last hold window of samples taken every `period`). Built by ``for_run`` (None when
-    the scenario's simulation.settle is off)."""
-
-    def __init__(self, pd, scenario):
-        from .backends import backend_class
-
-        cfg = scenario.simulation.settle
-        self.pd, self.s = pd, scenario
-        self.hold, self.horizon, self.period = cfg.hold, cfg.horizon, cfg.period
-        self.limit = angle_limit_rad(backend_class(scenario.simulation.backend).tolerances)
-        self.next_t = 0.0
-        self.t: list[float] = []
-        self.R: list[np.ndarray] = []
-        self.pose: list[np.ndarray] = []
-        self.names: list[str] = []
-        self.tol = None
-        self.settled_at = None
-
-    @classmethod
-    def for_run(cls, pd, scenario):
-        return cls(pd, scenario) if scenario.simulation.settle.enabled else None
-
-    def _sample(self, root_context):
-        """The current sample as a one-sample Result (the relations' own input)."""
-        from .result import Result
-
-        def read(port):
-            return np.array(port.Eval(port.get_system().GetMyContextFromRoot(root_context)),
-                            float)[None, :]
-
-        h = self.pd.ports
-        x, xo = read(h.finger_state), read(h.object_state)
-        return Result(self.s, t=np.array([root_context.get_time()]), finger_state=x,
-                      object_state=xo, torque=np.zeros((1, 6)),
-                      gamma=read(self.pd.gamma_port)[:, 0], contacts=read(h.contacts))
-
-    def update(self, t: float, root_context) -> bool:
-        if t + 1e-12 < self.next_t:
-            return False
-        self.next_t = t + self.period
-        from .metrics import relations
-
-        sample = self._sample(root_context)
-        rels = relations(sample)
-        r = np.array([rel.residual[0] for rel in rels])
-        if self.tol is None:
-            self.tol = np.array([rel.tolerance for rel in rels])
-            self.names = [rel.name for rel in rels]
-        with np.errstate(invalid="ignore"):
-            holds = bool(np.all(np.isfinite(r) & (np.abs(r) <= self.tol)))
-        if not holds:  # the hold window starts again after this sample
-            self.t, self.R, self.pose = [], [], []
-            return False
-        self.t.append(t)
-        self.R.append(r)
-        self.pose.append(pose_of(sample.finger_state, sample.object_state)[0])
-        while len(self.t) > 2 and self.t[-1] - self.t[1] >= self.hold:
-            del self.t[0], self.R[0], self.pose[0]  # keep just one hold window
-        if self.t[-1] - self.t[0] < self.hold * (1 - 1e-9):
-            return False
-        v = judge(self.t, self.R, self.tol, self.names, self.pose, self.hold, self.horizon,
-                  self.limit, gamma_change(self.s, t))
-        if v.settled:
-            self.settled_at = t
-        return v.settled
-
-    @property
-    def message(self) -> str:
-        return (f"{SETTLED} every relation held for {self.hold:g} s without creeping "
-                f"(stopped at t = {self.settled_at:.3f} s)")

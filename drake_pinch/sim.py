@@ -150,7 +150,7 @@ def make_simulator(pd: PinchDiagram, s: Scenario, realtime_rate: float = 0.0):
 class _Monitor:
     """Stops a run on NaN or on a lost contact, and reports progress."""
 
-    settle = None  # a settle.Settler: the optional stop once settled (simulate sets it)
+    settle = None  # a metrics.Settler: the optional stop once settled (simulate sets it)
 
     def __init__(self, pd: PinchDiagram, s: Scenario, progress: bool):
         self.pd, self.s, self.progress = pd, s, progress
@@ -228,7 +228,7 @@ def simulate(scenario: Scenario, meshcat=None, progress: bool | None = None,
     pd = build_diagram(s, meshcat=meshcat)
     simulator, context, init = make_simulator(pd, s, realtime_rate)
     monitor = _Monitor(pd, s, progress)
-    from .settle import Settler
+    from .metrics import Settler
 
     monitor.settle = Settler.for_run(pd, s)
     simulator.set_monitor(monitor)
