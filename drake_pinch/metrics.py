@@ -203,7 +203,9 @@ def settle_verdict(result: Result, ser: Series | None = None,
         return None, "nothing was logged"
     ok = np.all([r.holds for r in rels], axis=0)
     if not ok[-1]:
-        return None, "the report fails at the last sample"
+        bad = [r.name for r in rels if not r.holds[-1]]
+        more = f" and {len(bad) - 2} more" if len(bad) > 2 else ""
+        return None, f"the report fails at the last sample: {'; '.join(bad[:2])}{more}"
     bad = np.nonzero(~ok)[0]
     t_s = float(t[bad[-1] + 1]) if len(bad) else float(t[0])
     window = t >= t[-1] - cfg.hold * (1 + 1e-9)
