@@ -7,6 +7,9 @@ The summary is computed here from a Result's time series, never stored in the Re
     summary = metrics.save(result, folder)     # result.npz + summary.json; returns the summary
     summary = metrics.load_summary(folder)     # summary.json (recomputed if it is missing)
 
+Whether a run has settled is drake_pinch.settle's rule (settling_time, the summary's verdict
+and the report's last line use it); Settler applies it during a run (simulation.settle).
+
 Angle conventions (the paper's, Fig. 1): n_i is the inward object normal at contact i and
 R_ci = [n_i t_i]; φ0 is half the angle between the tangent lines, from eq. (3):
 φ0 = (∠n2 - ∠n1 - π)/2; the bisector frame {δ} has ∠δ = ∠n1 + φ0; α = ∠(c2 - c1) - ∠δ;
@@ -25,6 +28,7 @@ from .backends import CONTACT_SIZE, backend_class
 from .hold import final_extras
 from .kinematics import finger_models
 from .result import RESULT_FILE, Result, ResultFileError, file_sha256, write_atomic
+from .settle import SETTLED, angle_limit_rad, gamma_change, judge, pose_of
 
 
 def wrap(a):
@@ -80,7 +84,15 @@ def series(result: Result) -> Series:
             p_t[k, i], phi[k, i] = fingers[i].tip(X[k, 3 * i: 3 * i + 3])
     C = result.contacts.reshape(N, 2, CONTACT_SIZE)
     f, lam = C[:, :, 0], C[:, :, 1]
-    c, n, dx = C[:, :, 2:4], C[:, :, 4:6], C[:, :, 6]
+    c, n, dx = C[:, :, 2:4].copy(), C[:, :, 4:6].copy(), C[:, :, 6].copy()
+    # A tip without contact at a sample (f <= 0 or dx <= 0: a lost contact, or the first
+    # sample of a discrete plant, whose contact results are empty: f = λ = 0, c NaN) has no
+    # contact point, normal or deformation there: NaN, and so is every quantity built on them
+    # (φ0, α, φ_f, β, eq. 27, parallelism, Δf, Δλ, ΔN) and its force angle: null in summary.json,
+    # "n/a" in the report, a gap in the figures. Its forces stay (zero is a value).
+    with np.errstate(invalid="ignore"):
+        gone = ~((f > 0) & (dx > 0))
+    c[gone], n[gone], dx[gone] = np.nan, np.nan, np.nan
     t_dir = np.stack([-n[..., 1], n[..., 0]], axis=-1)
     d = p_t[:, 1] - p_t[:, 0]
     u = d / np.linalg.norm(d, axis=1, keepdims=True)
@@ -103,7 +115,7 @@ def series(result: Result) -> Series:
     d_N = sign * fd * ((r - dx) * ut - r * np.sin(phi_ctrl)[:, None])
     S_N = fd * _cross(cc, u)
     with np.errstate(invalid="ignore", divide="ignore"):
-        force_angle = np.arctan2(lam, f)
+        force_angle = np.where(gone, np.nan, np.arctan2(lam, f))
     return Series(result.t, p_t, phi, f, lam, c, n, dx, u, phi0, alpha, phi_f, beta, rel,
                   phi_ctrl, residual27, parallelism, np.hypot(f, lam), force_angle, d_f, d_lam,
                   d_N, S_N, X[:, 6:12], result.object_state[:, 3:6])
@@ -173,15 +185,108 @@ def equilibrium_report(result: Result, ser: Series | None = None,
 
 def settling_time(result: Result, ser: Series | None = None,
                   rels: list[Relation] | None = None) -> float | None:
-    """First time after which every relation of the report stays within its tolerance (None
-    when they do not all hold at the last sample, i.e. exactly when the report fails)."""
+    """First time after which every relation of the report stays within its tolerance, when
+    the run has settled by drake_pinch.settle's rule (settle.judge over the last hold window:
+    every relation held for the whole window, no residual creeping out of its tolerance and
+    no angle drifting within the horizon); None otherwise (the report fails, the relations
+    held for less than the hold window, or something creeps)."""
+    return settle_verdict(result, ser, rels)[0]
+
+
+def settle_verdict(result: Result, ser: Series | None = None,
+                   rels: list[Relation] | None = None) -> tuple[float | None, str]:
+    """(settling time or None, why not settled: "" when settled), by drake_pinch.settle."""
+    ser = ser or series(result)
     rels = rels if rels is not None else relations(result, ser)
+    cfg = result.scenario.simulation.settle
     t = result.t
+    if len(t) == 0:
+        return None, "nothing was logged"
     ok = np.all([r.holds for r in rels], axis=0)
     if not ok[-1]:
-        return None
+        bad = [r.name for r in rels if not r.holds[-1]]
+        more = f" and {len(bad) - 2} more" if len(bad) > 2 else ""
+        return None, f"the report fails at the last sample: {'; '.join(bad[:2])}{more}"
     bad = np.nonzero(~ok)[0]
-    return float(t[bad[-1] + 1]) if len(bad) else float(t[0])
+    t_s = float(t[bad[-1] + 1]) if len(bad) else float(t[0])
+    window = t >= t[-1] - cfg.hold * (1 + 1e-9)
+    v = judge(t[window], np.stack([r.residual[window] for r in rels], axis=1),
+              [r.tolerance for r in rels], [r.name for r in rels],
+              pose_of(result.finger_state[window], result.object_state[window]),
+              cfg.hold, cfg.horizon, angle_limit_rad(tolerances(result)),
+              gamma_change(result.scenario, float(t[-1])))
+    if t[-1] - t_s < cfg.hold * (1 - 1e-9):
+        return None, (f"every relation within tolerance only since t = {t_s:.3f} s, less "
+                      f"than the {cfg.hold:g} s hold window")
+    return (t_s, "") if v.settled else (None, v.reason)
+
+
+class Settler:
+    """The optional stop: `update(t, root_context)` is True once the run has settled (judge over
+    the last hold window of samples taken every `period`). Built by ``for_run`` (None when
+    the scenario's simulation.settle is off)."""
+
+    def __init__(self, pd, scenario):
+        cfg = scenario.simulation.settle
+        self.pd, self.s = pd, scenario
+        self.hold, self.horizon, self.period = cfg.hold, cfg.horizon, cfg.period
+        self.limit = angle_limit_rad(backend_class(scenario.simulation.backend).tolerances)
+        self.next_t = 0.0
+        self.t: list[float] = []
+        self.R: list[np.ndarray] = []
+        self.pose: list[np.ndarray] = []
+        self.names: list[str] = []
+        self.tol = None
+        self.settled_at = None
+
+    @classmethod
+    def for_run(cls, pd, scenario):
+        return cls(pd, scenario) if scenario.simulation.settle.enabled else None
+
+    def _sample(self, root_context):
+        """The current sample as a one-sample Result (the relations' own input)."""
+        def read(port):
+            return np.array(port.Eval(port.get_system().GetMyContextFromRoot(root_context)),
+                            float)[None, :]
+
+        h = self.pd.ports
+        x, xo = read(h.finger_state), read(h.object_state)
+        return Result(self.s, t=np.array([root_context.get_time()]), finger_state=x,
+                      object_state=xo, torque=np.zeros((1, 6)),
+                      gamma=read(self.pd.gamma_port)[:, 0], contacts=read(h.contacts))
+
+    def update(self, t: float, root_context) -> bool:
+        if t + 1e-12 < self.next_t:
+            return False
+        self.next_t = t + self.period
+        sample = self._sample(root_context)
+        rels = relations(sample)
+        r = np.array([rel.residual[0] for rel in rels])
+        if self.tol is None:
+            self.tol = np.array([rel.tolerance for rel in rels])
+            self.names = [rel.name for rel in rels]
+        with np.errstate(invalid="ignore"):
+            holds = bool(np.all(np.isfinite(r) & (np.abs(r) <= self.tol)))
+        if not holds:  # the hold window starts again after this sample
+            self.t, self.R, self.pose = [], [], []
+            return False
+        self.t.append(t)
+        self.R.append(r)
+        self.pose.append(pose_of(sample.finger_state, sample.object_state)[0])
+        while len(self.t) > 2 and self.t[-1] - self.t[1] >= self.hold:
+            del self.t[0], self.R[0], self.pose[0]  # keep just one hold window
+        if self.t[-1] - self.t[0] < self.hold * (1 - 1e-9):
+            return False
+        v = judge(self.t, self.R, self.tol, self.names, self.pose, self.hold, self.horizon,
+                  self.limit, gamma_change(self.s, t))
+        if v.settled:
+            self.settled_at = t
+        return v.settled
+
+    @property
+    def message(self) -> str:
+        return (f"{SETTLED} every relation held for {self.hold:g} s without creeping "
+                f"(stopped at t = {self.settled_at:.3f} s)")
 
 
 def summarize(result: Result) -> dict:
@@ -198,6 +303,12 @@ def summarize(result: Result) -> dict:
     k = -1
     rels = relations(result, ser)
     report = equilibrium_report(result, rels=rels)
+    t_settle, creep = settle_verdict(result, ser, rels)
+    eq_ok = all(v["ok"] for v in report.values())
+    # The settle stop (simulation.settle) leaves status ok and its message.
+    stopped_settled = result.status == "ok" and result.status_message.startswith(SETTLED)
+    verdict = ("stopped" if result.status != "ok" else "not_reached" if not eq_ok
+               else "reached" if t_settle is not None else "not_settled")
     return finite({
         "scenario": s.name,
         "backend": result.backend,
@@ -210,9 +321,12 @@ def summarize(result: Result) -> dict:
         "initial_force": result.initial_forces,
         "max_force_angle_deg": fa,
         "max_force_angle_after_10ms_deg": fa10,
-        "settling_time": settling_time(result, rels=rels),
+        "settling_time": t_settle,
         "equilibrium": report,
-        "equilibrium_ok": all(v["ok"] for v in report.values()),
+        "equilibrium_ok": eq_ok,
+        "verdict": verdict,  # reached, not_settled, not_reached or stopped (VERDICTS)
+        "not_settled_because": creep or None,
+        "stopped_settled": stopped_settled,
         "final": {
             "contact_force": ser.f_c[k].tolist(),
             "normal_force": ser.f[k].tolist(),
@@ -358,4 +472,36 @@ def format_report(summary: dict) -> str:
     lines.append(f"  max force angle {num(summary['max_force_angle_deg'], '.2f', ' deg')} "
                  f"({num(summary['max_force_angle_after_10ms_deg'], '.2f', ' deg')} after "
                  f"10 ms); settling time {num(summary['settling_time'], '.3f', ' s')}")
+    lines.append(verdict_line(summary))
     return "\n".join(lines)
+
+
+VERDICTS = {  # summary["verdict"] -> what it means (the last line of every report says it)
+    "reached": "the equilibrium of Section 4 is reached and settled",
+    "not_settled": "every relation within tolerance at the end, but not settled",
+    "not_reached": "some relation of the report fails at the end",
+    "stopped": "the run stopped early (status other than ok)",
+}
+
+
+def verdict_line(summary: dict) -> str:
+    """The report's last line: the verdict in words, so that a script (grep '^verdict:') and a
+    reader can tell; `drake-pinch run --check` exits 4 unless the verdict is 'reached'."""
+    v = summary.get("verdict")
+    if v == "stopped":
+        at = summary.get("status_time")
+        when = f" at t = {at:.3f} s" if at is not None else ""
+        msg = summary.get("status_message") or ""
+        return f"verdict: the run stopped early: {summary['status']}{when}" + \
+            (f" ({msg})" if msg else "")
+    if v == "not_reached":
+        bad = [k for k, e in summary["equilibrium"].items() if not e["ok"]]
+        return f"verdict: NOT reached: {'; '.join(bad)} fail"
+    if v == "not_settled":
+        return ("verdict: NOT settled: every relation within tolerance at the last sample, but "
+                f"{summary.get('not_settled_because') or 'not settled'}")
+    if v != "reached":  # a summary.json from before verdicts
+        return "verdict: unknown (this summary has none: recompute it from result.npz)"
+    stop = " (stopped once settled)" if summary.get("stopped_settled") else ""
+    return ("verdict: the equilibrium of Section 4 is reached (every relation within "
+            f"tolerance since t = {summary['settling_time']:.3f} s, nothing creeping){stop}")

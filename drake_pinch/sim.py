@@ -168,6 +168,8 @@ class _Monitor:
     simulation.log_period, and a loss is reported at the first check that saw the gap.
     """
 
+    settle = None  # a metrics.Settler: the optional stop once settled (simulate sets it)
+
     def __init__(self, pd: PinchDiagram, s: Scenario, progress: bool):
         self.pd, self.s, self.progress = pd, s, progress
         self.status, self.status_time, self.message = "ok", None, ""
@@ -193,6 +195,10 @@ class _Monitor:
         stop = self._check_state(root_context, t) or self._check_contacts(root_context, t)
         if stop:
             return stop
+        # The optional stop once settled (drake_pinch.settle; status stays "ok").
+        if self.settle is not None and self.settle.update(t, root_context):
+            self.message = self.settle.message
+            return EventStatus.ReachedTermination(None, self.message)
         if self.progress:
             wall = time.perf_counter() - self.t_wall0
             if wall - self.last_print >= 0.5:
@@ -303,6 +309,9 @@ def simulate(scenario: Scenario, meshcat=None, progress: bool | None = None,
     pd = build_diagram(s, meshcat=meshcat)
     simulator, context, init = make_simulator(pd, s, realtime_rate)
     monitor = _Monitor(pd, s, progress)
+    from .metrics import Settler
+
+    monitor.settle = Settler.for_run(pd, s)
     simulator.set_monitor(monitor)
     if html is not None:
         pd.visualization.start_recording()
