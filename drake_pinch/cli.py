@@ -267,7 +267,7 @@ def cmd_reproduce(args) -> int:
         return _fail(why)
     _stop_signals_interrupt()
     try:
-        if args.section == 7:  # the prototype hand (drake_pinch.reproduce7)
+        if args.section == 7:  # Section 7's 3-D hand (drake_pinch.reproduce7)
             from .reproduce7 import reproduce_section7
 
             statuses = reproduce_section7(out, jobs)
@@ -398,8 +398,9 @@ def build_parser() -> argparse.ArgumentParser:
                          f"shape-transition-backend (e.g. halfdisk-gamma0-{BACKENDS[-1]})")
     rp.add_argument("--html", action="store_true", help="also write a Meshcat recording per case")
     rp.add_argument("--section", type=int, choices=(6, 7), default=6,
-                    help="6: the simulations (Figs. 2-16, default); 7: the prototype hand in "
-                         "3-D (Figs. 19-26 and the ablation; --backend, --only, --html unused)")
+                    help="6: the simulations (Figs. 2-16, default); 7: the experiments' hand "
+                         "in 3-D (Figs. 19-26 and the ablation; --backend, --only, --html "
+                         "unused)")
     rp.set_defaults(func=cmd_reproduce)
 
     sw = sub.add_parser("sweep", parents=[common],
