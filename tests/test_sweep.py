@@ -179,10 +179,16 @@ def test_dask_scheduler_and_two_workers_give_the_local_table(tmp_path, capsys, l
                      "--out", str(tmp_path / "dask"), "--keep-runs"])
         assert code == 0, capsys.readouterr().err
     finally:
+        # Workers first, each waited for while the scheduler is still up (a worker that loses
+        # its scheduler while closing can retry for a long time); a slow close is killed: the
+        # table is what this test is about.
         for p in procs[::-1]:
             p.terminate()
-        for p in procs:
-            p.wait(timeout=30)
+            try:
+                p.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
     _same_runs(_rows(tmp_path / "dask/results.csv"), local_rows)
     # --keep-runs: each worker saved its run's Result beside the table.
     from drake_pinch.result import Result
