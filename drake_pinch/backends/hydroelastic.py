@@ -211,22 +211,31 @@ class HydroelasticBackend(Backend):
 
     def static_normal_forces(self, root_context, q, xo) -> tuple[float, float]:
         self.set_state(root_context, q, np.zeros(6), xo, np.zeros(3))
-        sg_ctx = self._scene_graph.GetMyContextFromRoot(root_context)
-        query = self._scene_graph.get_query_output_port().Eval(sg_ctx)
-        obj_geom, tip_geoms = self._obj_geom, self._tip_geoms
-        forces = [0.0, 0.0]
-        for surface in query.ComputeContactSurfaces(HydroelasticContactRepresentation.kPolygon):
-            ids = (surface.id_M(), surface.id_N())
-            if obj_geom not in ids:
-                continue
-            other = ids[1] if ids[0] == obj_geom else ids[0]
-            if other not in tip_geoms:
-                continue
-            e = surface.poly_e_MN()
-            total = np.zeros(3)
-            for f in range(surface.num_faces()):
-                total += surface.area(f) * e.EvaluateCartesian(f, surface.centroid(f)) \
-                    * surface.face_normal(f)
-            forces[tip_geoms.index(other)] = float(np.linalg.norm(total[:2]))
-        return tuple(forces)
+        return tip_normal_forces(self._scene_graph, root_context, self._obj_geom,
+                                 self._tip_geoms)
 
+
+def tip_normal_forces(scene_graph, root_context, obj_geom, tip_geoms, R_PW=None
+                      ) -> tuple[float, float]:
+    """Each tip's hydroelastic normal force on the object at rest, from the contact surfaces
+    of the SceneGraph's current poses: |Σ area · pressure · normal| over the polygons, in the
+    grasp plane (R_PW rotates world vectors into it; None: the plane is the world's x-y)."""
+    query = scene_graph.get_query_output_port().Eval(scene_graph.GetMyContextFromRoot(
+        root_context))
+    forces = [0.0, 0.0]
+    for surface in query.ComputeContactSurfaces(HydroelasticContactRepresentation.kPolygon):
+        ids = (surface.id_M(), surface.id_N())
+        if obj_geom not in ids:
+            continue
+        other = ids[1] if ids[0] == obj_geom else ids[0]
+        if other not in tip_geoms:
+            continue
+        e = surface.poly_e_MN()
+        total = np.zeros(3)
+        for f in range(surface.num_faces()):
+            total += surface.area(f) * e.EvaluateCartesian(f, surface.centroid(f)) \
+                * surface.face_normal(f)
+        if R_PW is not None:
+            total = R_PW @ total
+        forces[tip_geoms.index(other)] = float(np.linalg.norm(total[:2]))
+    return tuple(forces)

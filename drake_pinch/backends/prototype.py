@@ -29,7 +29,6 @@ import numpy as np
 from pydrake.geometry import (
     CollisionFilterDeclaration,
     GeometrySet,
-    HydroelasticContactRepresentation,
 )
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.multibody.parsing import Parser
@@ -41,7 +40,8 @@ from pydrake.systems.primitives import ConstantVectorSource, MatrixGain
 from ..models import MODELS_DIR, PACKAGE
 from ..profiles import profile_for
 from ..proto_models import prototype_sources
-from . import CONTACT_SIZE, Backend, PlantPorts
+from . import CONTACT_SIZE, PlantPorts
+from .hydroelastic import HydroelasticBackend, tip_normal_forces
 
 CONTACT3D_FIELDS = ("cx", "cy", "cz", "nx", "ny", "nz", "Fx", "Fy", "Fz")
 CONTACT3D_SIZE = len(CONTACT3D_FIELDS)
@@ -206,7 +206,7 @@ class ProtoObserver(LeafSystem):
         out.SetFromVector(self._both(context)[1])
 
 
-class PrototypeBackend(Backend):
+class PrototypeBackend(HydroelasticBackend):
     """Section 7's prototype hand (module docstring)."""
 
     name = "prototype"
@@ -295,12 +295,6 @@ class PrototypeBackend(Backend):
         return {"contacts_3d": p.contacts_3d, "object_pose_3d": p.object_pose_3d,
                 "held_joints": p.held_joints}
 
-    def log_period(self, requested: float) -> float:
-        return max(requested, self.scenario.simulation.plant.time_step)
-
-    def nominal_depth(self, force: float) -> float:
-        return float(np.sqrt(force / (np.pi * self.scenario.tips.hydroelastic_modulus)))
-
     def set_state(self, root_context, q, v, xo, vo) -> None:
         plant = self._plant
         ctx = plant.GetMyMutableContextFromRoot(root_context)
@@ -321,24 +315,8 @@ class PrototypeBackend(Backend):
 
     def static_normal_forces(self, root_context, q, xo) -> tuple[float, float]:
         self.set_state(root_context, q, np.zeros(6), xo, np.zeros(3))
-        sg_ctx = self._scene_graph.GetMyContextFromRoot(root_context)
-        query = self._scene_graph.get_query_output_port().Eval(sg_ctx)
-        R_PW = self._X_WP.rotation().inverse().matrix()
-        forces = [0.0, 0.0]
-        for surface in query.ComputeContactSurfaces(HydroelasticContactRepresentation.kPolygon):
-            ids = (surface.id_M(), surface.id_N())
-            if self._obj_geom not in ids:
-                continue
-            other = ids[1] if ids[0] == self._obj_geom else ids[0]
-            if other not in self._tip_geoms:
-                continue
-            e = surface.poly_e_MN()
-            total = np.zeros(3)
-            for f in range(surface.num_faces()):
-                total += surface.area(f) * e.EvaluateCartesian(f, surface.centroid(f)) \
-                    * surface.face_normal(f)
-            forces[self._tip_geoms.index(other)] = float(np.linalg.norm((R_PW @ total)[:2]))
-        return tuple(forces)
+        return tip_normal_forces(self._scene_graph, root_context, self._obj_geom,
+                                 self._tip_geoms, self._X_WP.rotation().inverse().matrix())
 
 
 def _load(plant, source: str, prefix: str):
