@@ -2,7 +2,7 @@
 
 This is the controller's *own* model of the fingers (the paper's model-free claim, Remark 1):
 link lengths, base positions and the undeformed tip radius. It knows nothing of the object or of
-contact. Convention (DESIGN.md §2): frame {P} at finger 1's base, x right, y along the fingers,
+contact. Convention (docs/design.md §3): frame {P} at finger 1's base, x right, y along the fingers,
 angles counter-clockwise; at q = 0 a finger points along +y, so link j points along
 θ_j = π/2 + Σ_{k≤j} q_k, and φ = Σ q is the world angle of the distal link (tip frame x-axis
 R(φ) x̂ points right when the finger is straight).

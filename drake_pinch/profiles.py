@@ -1,6 +1,6 @@
 """Planar convex object profiles made of straight edges and circular arcs.
 
-One description serves both plant backends (DESIGN.md §1): the rolling backend queries it
+One description serves both plant backends (docs/design.md §2): the rolling backend queries it
 directly (signed distance, outward normal, curvature at the contact), the hydroelastic backend
 extrudes it (Box, Cylinder or a Convex prism). Profiles are expressed in the object frame {O}, whose
 origin is the centre of mass of the (uniform) lamina; the boundary runs counter-clockwise.

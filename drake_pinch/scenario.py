@@ -1,7 +1,7 @@
 """Scenarios: every number a run depends on, as dataclasses loaded from YAML and validated.
 
 A scenario file holds any subset of the fields below; the rest take the paper's values
-(Section 6, Tables I-II) or the defaults measured in DESIGN.md. Angles a person types end in
+(Section 6, Tables I-II) or the defaults measured in docs/design.md. Angles a person types end in
 ``_deg``; everything else is SI. Load with :func:`load_scenario` (a preset name or a path).
 """
 
@@ -52,7 +52,8 @@ class Tips:
     """Soft hemispherical tips (one material for both, assumption iv)."""
 
     radius: float = 0.01  # r, m
-    # Hydroelastic backend. E = k/π would be the paper's k, but saturates at ~1.7 N (DESIGN.md §3).
+    # Hydroelastic backend. E = k/π would be the paper's k, but saturates at ~1.7 N
+    # (docs/design.md §6).
     hydroelastic_modulus: float = 2.5e5  # Pa
     # m, the tip mesh's edge along the rolling direction (models.tip_mesh_vtk, planar rings):
     # 2 mm holds the law to ~3 % with ~30 % fewer contact polygons than Drake's sphere at 2.5 mm

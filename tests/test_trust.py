@@ -82,8 +82,8 @@ def _cli_unprivileged(args, cwd):
     util-linux's setpriv drops every capability."""
     prefix = []
     if ROOT:
-        if shutil.which("setpriv") is None:
-            pytest.skip("running as root and setpriv is not there to drop root's rights")
+        assert shutil.which("setpriv"), "running as root: util-linux's setpriv is needed to " \
+            "drop root's rights for this test"
         prefix = ["setpriv", "--bounding-set=-all", "--inh-caps=-all", "--"]
     return subprocess.run([*prefix, sys.executable, "-m", "drake_pinch.cli", *args], cwd=cwd,
                           capture_output=True, text=True, timeout=120,
