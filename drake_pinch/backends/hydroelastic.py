@@ -161,14 +161,7 @@ class HydroelasticBackend(Backend):
 
         splitter = builder.AddSystem(StateSplitter(plant, fingers, planar))
         builder.Connect(plant.get_state_output_port(), splitter.get_input_port())
-        for inst in fingers:
-            size = plant.get_desired_state_input_port(inst).size()
-            zero = builder.AddSystem(ConstantVectorSource(np.zeros(size)))
-            builder.Connect(zero.get_output_port(), plant.get_desired_state_input_port(inst))
-
-        tip_bodies = [plant.GetBodyByName("link3", m) for m in fingers]
-        self._tip_geoms = [plant.GetCollisionGeometriesForBody(b)[0] for b in tip_bodies]
-        self._obj_geom = plant.GetCollisionGeometriesForBody(obj_body)[0]
+        tip_bodies = self._connect_pd_and_find_contacts(builder, plant, fingers, obj_body)
         profile = profile_for(s.object)
         reporter = builder.AddSystem(ContactReporter(
             plant, self._tip_geoms, self._obj_geom, tip_bodies, obj_body, profile,
@@ -188,6 +181,19 @@ class HydroelasticBackend(Backend):
             gaps=reporter.GetOutputPort("gaps"),
         )
         return self.ports
+
+    def _connect_pd_and_find_contacts(self, builder, plant, fingers, obj_body) -> list:
+        """Zero desired states for the fingers' PD actuators (kp = 0: only their implicit
+        damping acts), and the tip and object collision geometries (self._tip_geoms,
+        self._obj_geom); returns the tip bodies (link 3 of each finger)."""
+        for inst in fingers:
+            size = plant.get_desired_state_input_port(inst).size()
+            zero = builder.AddSystem(ConstantVectorSource(np.zeros(size)))
+            builder.Connect(zero.get_output_port(), plant.get_desired_state_input_port(inst))
+        tip_bodies = [plant.GetBodyByName("link3", m) for m in fingers]
+        self._tip_geoms = [plant.GetCollisionGeometriesForBody(b)[0] for b in tip_bodies]
+        self._obj_geom = plant.GetCollisionGeometriesForBody(obj_body)[0]
+        return tip_bodies
 
     def log_period(self, requested: float) -> float:
         # A discrete plant's state changes once per step: a finer log would repeat each held

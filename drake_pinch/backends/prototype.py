@@ -35,7 +35,7 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlant, ContactResults
 from pydrake.multibody.tree import PdControllerGains
 from pydrake.systems.framework import LeafSystem
-from pydrake.systems.primitives import ConstantVectorSource, MatrixGain
+from pydrake.systems.primitives import MatrixGain
 
 from ..models import MODELS_DIR, PACKAGE
 from ..profiles import profile_for
@@ -255,14 +255,7 @@ class PrototypeBackend(HydroelasticBackend):
         select = builder.AddSystem(MatrixGain(B))
         select.set_name("joints_2_to_4")
         builder.Connect(select.get_output_port(), plant.get_actuation_input_port())
-        for inst in fingers:
-            size = plant.get_desired_state_input_port(inst).size()
-            zero = builder.AddSystem(ConstantVectorSource(np.zeros(size)))
-            builder.Connect(zero.get_output_port(), plant.get_desired_state_input_port(inst))
-
-        tip_bodies = [plant.GetBodyByName("link3", m) for m in fingers]
-        self._tip_geoms = [plant.GetCollisionGeometriesForBody(b)[0] for b in tip_bodies]
-        self._obj_geom = plant.GetCollisionGeometriesForBody(obj_body)[0]
+        tip_bodies = self._connect_pd_and_find_contacts(builder, plant, fingers, obj_body)
         scene_graph.collision_filter_manager().Apply(
             CollisionFilterDeclaration().ExcludeWithin(GeometrySet(self._tip_geoms)))
         obs = builder.AddSystem(ProtoObserver(self, plant, fingers, obj_body, tip_bodies,
