@@ -21,7 +21,6 @@ Readings of the paper (Section 7, Tables III and V; docs/section7.md):
 
 from __future__ import annotations
 
-import tempfile
 from pathlib import Path
 
 from .models import MODELS_DIR, PACKAGE
@@ -87,8 +86,7 @@ _TIP = """
         <material><diffuse>0.95 0.55 0.2 0.85</diffuse></material>
       </visual>
       <collision name="tip">
-        <pose>0 {L:.6g} 0 0 0 0</pose>     <!-- tip centre at the end of link 3 -->
-        <geometry><sphere><radius>{r:.6g}</radius></sphere></geometry>
+        <pose>0 {L:.6g} 0 0 0 0</pose>     <!-- tip centre at the end of link 3 -->{geometry}
         <drake:proximity_properties>
           <drake:compliant_hydroelastic/>
           <!-- E = {E:.6g} Pa, a soft silicone (F = pi E d^2 (1 - 2d/3R) on a rigid face). -->
@@ -99,6 +97,20 @@ _TIP = """
           <drake:mu_static>{mu:.6g}</drake:mu_static>
         </drake:proximity_properties>
       </collision>"""
+
+# The tip's collision shape: a tetrahedral mesh of rings about z of link 3 (the grasp-plane
+# normal, the axis the tip rolls about), drake_pinch.models.tip_mesh_vtk(planar=True), in
+# tip.vtk next to the finger's SDFormat; or Drake's own sphere mesh (TIP_SHAPES).
+_TIP_RINGS = """
+        <!-- A sphere of radius {r:.6g} m as a tetrahedral mesh of rings about z, the grasp-plane
+             normal (drake_pinch.models.tip_mesh_vtk, planar rings): {hint:.6g} m along the
+             rolling direction, bands of ~3.5 x that across it, the sphere's volume. The hint
+             below is the record; Drake ignores it for a mesh file. -->
+        <geometry><mesh><uri>{tip_uri}</uri></mesh></geometry>"""
+_TIP_SPHERE = """
+        <geometry><sphere><radius>{r:.6g}</radius></sphere></geometry>"""
+TIP_SHAPES = ("rings", "sphere")
+TIP_MESH = "tip.vtk"
 
 _JOINT = """    <joint name="joint{j}" type="revolute">
       <parent>{parent}</parent><child>link{k}</child>
@@ -145,14 +157,27 @@ def link_inertia(m: float, L: float, w: float) -> tuple[float, float]:
     return m * (L**2 + w**2) / 12, m * w**2 / 6
 
 
-def finger_sdf(s) -> str:
+def tip_vtk(s) -> str:
+    """The prototype tip's tetrahedral mesh (legacy VTK): rings about the grasp-plane normal."""
+    from .models import tip_mesh_vtk
+
+    return tip_mesh_vtk(s.tips.radius, s.tips.resolution_hint, planar=True)
+
+
+def finger_sdf(s, tip_shape: str = "rings", tip_uri: str = TIP_MESH) -> str:
+    """The finger's SDFormat. tip_shape "rings": the tip is tip_vtk(s) at `tip_uri` (relative
+    to the SDFormat file); "sphere": Drake's sphere mesh at tips.resolution_hint."""
+    if tip_shape not in TIP_SHAPES:
+        raise ValueError(f"tip_shape '{tip_shape}' is not one of {TIP_SHAPES}")
     f, t, h = s.fingers, s.tips, s.hand
     links, joints, y0 = [], [], 0.0
     for j, (m, L, c, w) in enumerate(zip(f.masses, f.lengths, h.com, h.link_widths), start=1):
         Ixx, Iyy = link_inertia(m, L, w)
+        geometry = (_TIP_RINGS if tip_shape == "rings" else _TIP_SPHERE).format(
+            r=t.radius, hint=t.resolution_hint, tip_uri=tip_uri)
         tip = "" if j < 3 else _TIP.format(L=L, r=t.radius, E=t.hydroelastic_modulus,
                                            hint=t.resolution_hint, tau=t.relaxation_time,
-                                           mu=t.friction)
+                                           mu=t.friction, geometry=geometry)
         links.append(_LINK.format(j=j, y0=y0, com=c, half=L / 2, L=L, w=w, m=m, Ixx=Ixx,
                                   Iyy=Iyy, tip=tip))
         joints.append(_JOINT.format(j=j + 1, k=j, parent="hub" if j == 1 else f"link{j - 1}"))
@@ -200,22 +225,38 @@ def object_sdf(s) -> str:
 
 def shipped_files() -> dict[str, Path]:
     d = MODELS_DIR / "prototype"
-    return {"finger": d / "finger.sdf", "cube": d / "cube.sdf", "sphere": d / "sphere.sdf"}
+    return {"finger": d / "finger.sdf", "tip": d / TIP_MESH, "cube": d / "cube.sdf",
+            "sphere": d / "sphere.sdf"}
 
 
-def prototype_sources(s) -> dict[str, str]:
+def prototype_sources(s, tip_shape: str = "rings") -> dict[str, str]:
     """URL or file path of the finger and object SDFormat for this scenario (the shipped
-    ``package://`` file when the generated text matches it, else a temporary file)."""
+    ``package://`` files when the generated text matches them, else files in a temporary
+    folder removed when the process ends)."""
+    from .models import _temp_dir
+
     files = shipped_files()
     out, tmp = {}, None
-    for key, text, shipped in (("finger", finger_sdf(s), files["finger"]),
-                               ("object", object_sdf(s), files.get(s.object.shape))):
-        if shipped is not None and shipped.is_file() and shipped.read_text() == text:
-            out[key] = f"package://{PACKAGE}/prototype/{shipped.name}"
-        else:
-            tmp = tmp or Path(tempfile.mkdtemp(prefix="drake_pinch_proto_"))
-            (tmp / f"{key}.sdf").write_text(text)
-            out[key] = str(tmp / f"{key}.sdf")
+    finger = finger_sdf(s, tip_shape)
+    tip = tip_vtk(s) if tip_shape == "rings" else None
+    same = files["finger"].is_file() and files["finger"].read_text() == finger
+    if tip is not None:
+        same = same and files["tip"].is_file() and files["tip"].read_text() == tip
+    if same:
+        out["finger"] = f"package://{PACKAGE}/prototype/finger.sdf"
+    else:
+        tmp = _temp_dir()
+        (tmp / "finger.sdf").write_text(finger)
+        if tip is not None:
+            (tmp / TIP_MESH).write_text(tip)
+        out["finger"] = str(tmp / "finger.sdf")
+    text, shipped = object_sdf(s), files.get(s.object.shape)
+    if shipped is not None and shipped.is_file() and shipped.read_text() == text:
+        out["object"] = f"package://{PACKAGE}/prototype/{shipped.name}"
+    else:
+        tmp = tmp or _temp_dir()
+        (tmp / "object.sdf").write_text(text)
+        out["object"] = str(tmp / "object.sdf")
     return out
 
 
@@ -230,7 +271,8 @@ def write_shipped_prototype() -> list[Path]:
         s = load_scenario(preset)
         if shape == "cube":
             files["finger"].write_text(finger_sdf(s))
-            written.append(files["finger"])
+            files["tip"].write_text(tip_vtk(s))
+            written += [files["finger"], files["tip"]]
         files[shape].write_text(object_sdf(s))
         written.append(files[shape])
     return written

@@ -5,7 +5,13 @@ import numpy as np
 import pytest
 
 from drake_pinch.metrics import summarize
-from drake_pinch.proto_models import finger_sdf, object_sdf, prototype_sources, shipped_files
+from drake_pinch.proto_models import (
+    finger_sdf,
+    object_sdf,
+    prototype_sources,
+    shipped_files,
+    tip_vtk,
+)
 from drake_pinch.scenario import ScenarioError, load_scenario, parse_scenario
 from drake_pinch.sim import build_diagram, make_simulator
 
@@ -15,6 +21,7 @@ def test_shipped_prototype_models_are_the_generated_ones(preset, shape):
     s = load_scenario(preset)
     files = shipped_files()
     assert files["finger"].read_text() == finger_sdf(s)
+    assert files["tip"].read_text() == tip_vtk(s)
     assert files[shape].read_text() == object_sdf(s)
     src = prototype_sources(s)
     assert src["finger"] == "package://drake_pinch/prototype/finger.sdf"
@@ -22,8 +29,9 @@ def test_shipped_prototype_models_are_the_generated_ones(preset, shape):
 
 
 def test_prototype_plant_follows_table_iii_and_the_tip_law():
-    """Masses and COMs of Table III in the built plant; 1 N on the cube's face needs a tip
-    deformation close to the hydroelastic law F = πE d² (faceting of the R/4 mesh: deeper)."""
+    """Masses and COMs of Table III in the built plant; 1 N on the cube's face needs the tip
+    deformation of the hydroelastic law F = πE d² (1 - 2d/3R) (the ring mesh has the sphere's
+    volume: within 3 %; Drake's own R/4 sphere needed 9 % more)."""
     s = load_scenario("proto-cube")
     s.initial.force, s.initial.contact_heights = 1.0, [0.0, 0.0]
     pd = build_diagram(s, log=False)
@@ -34,9 +42,12 @@ def test_prototype_plant_follows_table_iii_and_the_tip_law():
         np.testing.assert_allclose(body.default_com(), [0.0, c, 0.0])
     assert plant.num_actuated_dofs() == 8 and plant.num_velocities() == 8 + 6
     sim, ctx, init = make_simulator(pd, s)
-    law = np.sqrt(1.0 / (np.pi * s.tips.hydroelastic_modulus))  # 1.13 mm
+    E, R = s.tips.hydroelastic_modulus, s.tips.radius
+    d = np.sqrt(1.0 / (np.pi * E))  # 1.13 mm; then the (1 - 2d/3R) term by fixed point
+    for _ in range(20):
+        d = np.sqrt(1.0 / (np.pi * E * (1 - 2 * d / (3 * R))))  # 1.16 mm
     np.testing.assert_allclose(init.forces, 1.0, rtol=0.01)
-    assert law < init.depths[0] < 1.2 * law
+    np.testing.assert_allclose(init.depths, d, rtol=0.03)
 
 
 @pytest.mark.parametrize("text,words", [
@@ -149,6 +160,15 @@ def test_prototype_holds_the_object_under_gravity(preset, gamma_deg):
     # rad/s, the mean over 0.1 s (the encoder jitter aside); 1e-2 is the issue's bound at 10 s
     assert h["end_mean_joint_speed"] < 2e-2
     assert max(abs(q) for q in h["held_joints_deg"]) < 0.5  # joint 1 "stationary"
+    # The ring tip mesh is exact only near its equator (z = 0 of link 3, the grasp plane; its
+    # bands are 36° = 9 mm wide): the contact centroids stay within 2 mm of the plane.
+    from drake_pinch.backends.prototype import plane_pose
+
+    X_PW = plane_pose(r.scenario).inverse()
+    c = r.extras["contacts_3d"][r.t >= 0.1]
+    for i in (0, 1):
+        z = (X_PW.rotation().matrix() @ c[:, 9 * i: 9 * i + 3].T)[2] + X_PW.translation()[2]
+        assert np.max(np.abs(z)) < 2e-3, np.max(np.abs(z))
     assert abs(h["orientation_error_deg"]) < 3.0  # "roughly achieved"
     assert h["max_torque"] < r.scenario.digital.torque_limit
 

@@ -25,6 +25,8 @@ collision geometry, and tip-tip contact is filtered out, so only tip-object pair
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from pydrake.geometry import (
     CollisionFilterDeclaration,
@@ -52,40 +54,70 @@ def plane_pose(s) -> RigidTransform:
     return RigidTransform(RollPitchYaw(np.radians(s.hand.rpy_deg)), np.asarray(s.hand.position))
 
 
-def _rot90(v):
-    return np.array([-v[1], v[0]])
-
-
 class _Geometry:
-    """Signed distance and outward normal of the object's exact shape, in its body frame."""
+    """Signed distance and outward normal of the object's exact shape, in its body frame (plain
+    floats: it runs at every log time)."""
 
     def __init__(self, spec):
         self.shape = spec.shape
-        self.h = np.full(3, spec.side / 2) if spec.shape == "cube" else None
+        self.h = spec.side / 2 if spec.shape == "cube" else None
         self.R = spec.radius
         self.profile = profile_for(spec) if spec.shape == "mesh" else None
 
-    def query(self, p: np.ndarray) -> tuple[float, np.ndarray]:
+    def query(self, x: float, y: float, z: float) -> tuple[float, tuple[float, float, float]]:
         if self.shape == "sphere":
-            d = float(np.linalg.norm(p))
-            return d - self.R, p / d
+            d = math.sqrt(x * x + y * y + z * z)
+            return d - self.R, (x / d, y / d, z / d)
         if self.shape == "cube":
-            q = np.abs(p) - self.h
-            if np.any(q > 0):
-                e = p - np.clip(p, -self.h, self.h)
-                d = float(np.linalg.norm(e))
-                return d, e / d
-            k = int(np.argmax(q))
-            n = np.zeros(3)
-            n[k] = np.sign(p[k]) or 1.0
-            return float(q[k]), n
+            h = self.h
+            q = (abs(x) - h, abs(y) - h, abs(z) - h)
+            if q[0] > 0 or q[1] > 0 or q[2] > 0:
+                e = (x - min(max(x, -h), h), y - min(max(y, -h), h), z - min(max(z, -h), h))
+                d = math.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2)
+                return d, (e[0] / d, e[1] / d, e[2] / d)
+            k = 0 if q[0] >= q[1] and q[0] >= q[2] else (1 if q[1] >= q[2] else 2)
+            n = [0.0, 0.0, 0.0]
+            n[k] = math.copysign(1.0, (x, y, z)[k]) if (x, y, z)[k] != 0 else 1.0
+            return q[k], (n[0], n[1], n[2])
         # A user mesh: its outline in the grasp plane (a prism's exact section).
-        r = self.profile.query(p[:2])
-        return float(r.distance), np.array([r.normal[0], r.normal[1], 0.0])
+        r = self.profile.query(np.array([x, y]))
+        return float(r.distance), (float(r.normal[0]), float(r.normal[1]), 0.0)
+
+
+def _rotation_from_quaternion(w, x, y, z):
+    """R (rows, plain floats) of the unit quaternion (w, x, y, z) (normalised first)."""
+    s = 1.0 / math.sqrt(w * w + x * x + y * y + z * z)
+    w, x, y, z = w * s, x * s, y * s, z * s
+    return ((1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)),
+            (2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)),
+            (2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)))
+
+
+def _mv(R, v):
+    return (R[0][0] * v[0] + R[0][1] * v[1] + R[0][2] * v[2],
+            R[1][0] * v[0] + R[1][1] * v[1] + R[1][2] * v[2],
+            R[2][0] * v[0] + R[2][1] * v[1] + R[2][2] * v[2])
+
+
+def _mtv(R, v):  # R^T v
+    return (R[0][0] * v[0] + R[1][0] * v[1] + R[2][0] * v[2],
+            R[0][1] * v[0] + R[1][1] * v[1] + R[2][1] * v[2],
+            R[0][2] * v[0] + R[1][2] * v[1] + R[2][2] * v[2])
+
+
+def _cross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
 class ProtoObserver(LeafSystem):
-    """Plant outputs → the port contract (planar projections in {P}) and the 3-D ports."""
+    """Plant outputs → the port contract (planar projections in {P}) and the 3-D ports.
+
+    The object's pose and velocity are read from the plant's state (its quaternion floating
+    joint: q = [w x y z, p_WO], v = [ω_WO, v_WO] in {W}); the tips' centres from the body
+    poses; the forces and centroids from the contact results. All outputs of one context are
+    computed in one pass in plain floats (it runs at every log time; numpy on 3-vectors costs
+    more than the arithmetic) and memoised on (time, plant state).
+    """
 
     def __init__(self, backend, plant, fingers, obj_body, tip_bodies, tip_geoms, obj_geom):
         super().__init__()
@@ -100,29 +132,31 @@ class ProtoObserver(LeafSystem):
         v234 = [idx[j][1][i] for i in range(2) for j in (2, 3, 4)]
         self._finger_idx = np.array(q234 + [nq + v for v in v234], dtype=int)
         self._held_idx = np.array(idx[1][0] + [nq + v for v in idx[1][1]], dtype=int)
-        self._obj = int(obj_body.index())
-        self._p_OCm = obj_body.default_com()
+        self._oq = obj_body.floating_positions_start()
+        self._ov = nq + obj_body.floating_velocities_start_in_v()
+        self._p_OCm = tuple(float(c) for c in obj_body.default_com())
         self._tips = [int(b.index()) for b in tip_bodies]
         self._tip_geoms, self._obj_geom = list(tip_geoms), obj_geom
-        self._p_LT = np.array([0.0, s.fingers.lengths[2], 0.0])
+        # GeometryIds as ints (comparing GeometryId objects costs ~6 µs through pybind)
+        self._tip_ids = [int(g.get_value()) for g in tip_geoms]
+        self._obj_id = int(obj_geom.get_value())
+        self._L3 = float(s.fingers.lengths[2])  # tip centre at (0, L3, 0) in link 3
         self._r = s.tips.radius
         self._geometry = _Geometry(s.object)
         X_WP = plane_pose(s)
-        self._R_PW = X_WP.rotation().inverse().matrix()
-        self._X_PW = X_WP.inverse()
+        self._R_WP = tuple(tuple(r) for r in X_WP.rotation().matrix().tolist())
+        self._p_WP = tuple(X_WP.translation().tolist())
         self._memo = None
         self._x = self.DeclareVectorInputPort("plant_state", plant.num_multibody_states())
         self._poses = self.DeclareAbstractInputPort(
             "body_poses", plant.get_body_poses_output_port().Allocate())
-        self._vels = self.DeclareAbstractInputPort(
-            "body_velocities", plant.get_body_spatial_velocities_output_port().Allocate())
         self._results = self.DeclareAbstractInputPort(
             "contact_results", plant.get_contact_results_output_port().Allocate())
         self.DeclareVectorOutputPort("finger_state", 12, self._calc_finger)
-        self.DeclareVectorOutputPort("object_state", 6, self._calc_object)
-        self.DeclareVectorOutputPort("contacts", 2 * CONTACT_SIZE, self._calc_contacts)
-        self.DeclareVectorOutputPort("contacts_3d", 2 * CONTACT3D_SIZE, self._calc_contacts_3d)
-        self.DeclareVectorOutputPort("object_pose_3d", 13, self._calc_pose_3d)
+        self.DeclareVectorOutputPort("object_state", 6, self._out(0))
+        self.DeclareVectorOutputPort("contacts", 2 * CONTACT_SIZE, self._out(2))
+        self.DeclareVectorOutputPort("contacts_3d", 2 * CONTACT3D_SIZE, self._out(3))
+        self.DeclareVectorOutputPort("object_pose_3d", 13, self._out(1))
         self.DeclareVectorOutputPort("held_joints", 4, self._calc_held)
 
     def _calc_finger(self, context, out):
@@ -131,79 +165,84 @@ class ProtoObserver(LeafSystem):
     def _calc_held(self, context, out):
         out.SetFromVector(self._x.Eval(context)[self._held_idx])
 
-    def _com_W(self, context):
-        X_WO = self._poses.Eval(context)[self._obj]
-        V = self._vels.Eval(context)[self._obj]
-        R = X_WO.rotation().matrix()
-        r = R @ self._p_OCm
-        w = V.rotational()
-        v = V.translational() + np.array([w[1] * r[2] - w[2] * r[1], w[2] * r[0] - w[0] * r[2],
-                                          w[0] * r[1] - w[1] * r[0]])  # ω × r (np.cross is slow)
-        return X_WO, X_WO.translation() + r, v, w
+    def _out(self, k):
+        def calc(context, out):
+            out.SetFromVector(self._all(context)[k])
+        return calc
 
-    def _calc_object(self, context, out):
-        X_WO, p, v, w = self._com_W(context)
-        R_PO = self._R_PW @ X_WO.rotation().matrix()
-        p_P = self._X_PW.multiply(p)
-        v_P, w_P = self._R_PW @ v, self._R_PW @ w
-        out.SetFromVector([p_P[0], p_P[1], np.arctan2(R_PO[1, 0], R_PO[0, 0]),
-                           v_P[0], v_P[1], w_P[2]])
-
-    def _calc_pose_3d(self, context, out):
-        X_WO, p, v, w = self._com_W(context)
-        out.SetFromVector(np.concatenate([p, X_WO.rotation().ToQuaternion().wxyz(), w, v]))
-
-    def _both(self, context):
-        key = (context.get_time(), self._x.Eval(context).tobytes())
+    def _all(self, context):
+        """(object_state, object_pose_3d, contacts, contacts_3d) of this context."""
+        x = self._x.Eval(context)
+        key = (context.get_time(), x.tobytes())
         if self._memo is not None and self._memo[0] == key:
             return self._memo[1]
-        results: ContactResults = self._results.Eval(context)
+        R_WP, p_WP = self._R_WP, self._p_WP
+        qo = x[self._oq: self._oq + 7].tolist()
+        vo = x[self._ov: self._ov + 6].tolist()
+        R_WO = _rotation_from_quaternion(*qo[:4])
+        p_WO = qo[4:7]
+        r = _mv(R_WO, self._p_OCm)
+        p = (p_WO[0] + r[0], p_WO[1] + r[1], p_WO[2] + r[2])  # COM in {W}
+        w = tuple(vo[:3])
+        wxr = _cross(w, r)
+        v = (vo[3] + wxr[0], vo[4] + wxr[1], vo[5] + wxr[2])
+        # {P}: p_P = R_PW (p - p_WP); yaw of R_PO = R_PW R_WO from its first column.
+        p_P = _mtv(R_WP, (p[0] - p_WP[0], p[1] - p_WP[1], p[2] - p_WP[2]))
+        v_P, w_P = _mtv(R_WP, v), _mtv(R_WP, w)
+        col0 = _mtv(R_WP, (R_WO[0][0], R_WO[1][0], R_WO[2][0]))
+        obj = [p_P[0], p_P[1], math.atan2(col0[1], col0[0]), v_P[0], v_P[1], w_P[2]]
+        qn = 1.0 / math.sqrt(qo[0] ** 2 + qo[1] ** 2 + qo[2] ** 2 + qo[3] ** 2)
+        pose = [*p, qo[0] * qn, qo[1] * qn, qo[2] * qn, qo[3] * qn, *w, *v]
+
         poses = self._poses.Eval(context)
-        X_WO = poses[self._obj]
-        R_WO = X_WO.rotation().matrix()
-        X_OW = X_WO.inverse()
-        planar = np.zeros(2 * CONTACT_SIZE)
-        spatial = np.full(2 * CONTACT3D_SIZE, np.nan)
+        planar = [0.0] * (2 * CONTACT_SIZE)
+        spatial = [math.nan] * (2 * CONTACT3D_SIZE)
         n2s = []
         for i, b in enumerate(self._tips):
-            p_WT = poses[b].multiply(self._p_LT)
-            d, n_O = self._geometry.query(X_OW.multiply(p_WT))
-            n_W = -(R_WO @ n_O)  # inward object normal
-            n_P = self._R_PW @ n_W
-            n2 = n_P[:2] / np.linalg.norm(n_P[:2])
+            X = poses[b].GetAsMatrix34().tolist()  # p_WT = p_WL + L3 · (y of link 3)
+            p_WT = (X[0][3] + self._L3 * X[0][1], X[1][3] + self._L3 * X[1][1],
+                    X[2][3] + self._L3 * X[2][1])
+            p_OT = _mtv(R_WO, (p_WT[0] - p_WO[0], p_WT[1] - p_WO[1], p_WT[2] - p_WO[2]))
+            d, n_O = self._geometry.query(*p_OT)
+            n_W = _mv(R_WO, n_O)
+            n_W = (-n_W[0], -n_W[1], -n_W[2])  # inward object normal
+            n_P = _mtv(R_WP, n_W)
+            m = math.hypot(n_P[0], n_P[1])
+            n2 = (n_P[0] / m, n_P[1] / m)
             n2s.append(n2)
-            planar[i * CONTACT_SIZE:(i + 1) * CONTACT_SIZE] = [0, 0, np.nan, np.nan, n2[0],
-                                                               n2[1], self._r - d]
-            spatial[i * CONTACT3D_SIZE + 3: i * CONTACT3D_SIZE + 9] = [*n_W, 0, 0, 0]
+            planar[i * CONTACT_SIZE:(i + 1) * CONTACT_SIZE] = [0.0, 0.0, math.nan, math.nan,
+                                                               n2[0], n2[1], self._r - d]
+            spatial[i * CONTACT3D_SIZE + 3: i * CONTACT3D_SIZE + 9] = [*n_W, 0.0, 0.0, 0.0]
+        results: ContactResults = self._results.Eval(context)
         for k in range(results.num_hydroelastic_contacts()):
             info = results.hydroelastic_contact_info(k)
             surface = info.contact_surface()
-            ids = (surface.id_M(), surface.id_N())
-            if self._obj_geom not in ids:
+            id_M, id_N = surface.id_M().get_value(), surface.id_N().get_value()
+            if id_M == self._obj_id:
+                other = id_N
+            elif id_N == self._obj_id:
+                other = id_M
+            else:
                 continue
-            other = ids[1] if ids[0] == self._obj_geom else ids[0]
-            if other not in self._tip_geoms:
+            if other not in self._tip_ids:
                 continue
-            i = self._tip_geoms.index(other)
-            F = info.F_Ac_W().translational()
-            F_obj = F if surface.id_M() == self._obj_geom else -F  # F_Ac_W acts on M's body
-            c_W = surface.centroid()
-            F_P = self._R_PW @ F_obj
-            c_P = self._X_PW.multiply(c_W)
+            i = self._tip_ids.index(other)
+            F = info.F_Ac_W().translational().tolist()
+            if id_M != self._obj_id:  # F_Ac_W acts on M's body; F_obj on the object
+                F = [-F[0], -F[1], -F[2]]
+            c_W = surface.centroid().tolist()
+            F_P = _mtv(R_WP, F)
+            c_P = _mtv(R_WP, (c_W[0] - p_WP[0], c_W[1] - p_WP[1], c_W[2] - p_WP[2]))
             n2 = n2s[i]
             base = i * CONTACT_SIZE
-            planar[base: base + 4] = [F_P[:2] @ n2, F_P[:2] @ _rot90(n2), c_P[0], c_P[1]]
+            planar[base: base + 4] = [F_P[0] * n2[0] + F_P[1] * n2[1],
+                                      -F_P[0] * n2[1] + F_P[1] * n2[0], c_P[0], c_P[1]]
             b3 = i * CONTACT3D_SIZE
             spatial[b3: b3 + 3] = c_W
-            spatial[b3 + 6: b3 + 9] = F_obj
-        self._memo = (key, (planar, spatial))
-        return planar, spatial
-
-    def _calc_contacts(self, context, out):
-        out.SetFromVector(self._both(context)[0])
-
-    def _calc_contacts_3d(self, context, out):
-        out.SetFromVector(self._both(context)[1])
+            spatial[b3 + 6: b3 + 9] = F
+        out = (obj, pose, planar, spatial)
+        self._memo = (key, out)
+        return out
 
 
 class PrototypeBackend(HydroelasticBackend):
@@ -263,8 +302,6 @@ class PrototypeBackend(HydroelasticBackend):
         obs.set_name("prototype_observer")
         builder.Connect(plant.get_state_output_port(), obs.GetInputPort("plant_state"))
         builder.Connect(plant.get_body_poses_output_port(), obs.GetInputPort("body_poses"))
-        builder.Connect(plant.get_body_spatial_velocities_output_port(),
-                        obs.GetInputPort("body_velocities"))
         builder.Connect(plant.get_contact_results_output_port(),
                         obs.GetInputPort("contact_results"))
         self._plant, self._scene_graph = plant, scene_graph
