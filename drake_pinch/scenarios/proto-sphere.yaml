@@ -25,6 +25,11 @@ object:
   shape: sphere
   radius: 0.033  # m, Table V's "0.33" read as 0.033 m
   mass: 0.0019  # kg, Table V's "0.00019" read as 0.0019 kg (styrene foam, 12.6 kg/m^3)
+hand:
+  # m: Drake's rigid sphere mesh at 512 triangles (5.8 mm edges) instead of 2048 at the 4 mm
+  # default: half the contact polygons, 1.4x faster, Section 7 numbers within 0.08 deg
+  # (docs/section7.md, Speed)
+  object_resolution_hint: 0.008
 controller:
   f_d: 1.0  # N, Section 7
   k_v: 0.008  # N m s/rad, Section 7
