@@ -14,10 +14,12 @@ SPEED_WINDOW = 0.1  # s: the speeds are averaged over this window (module docstr
 
 
 def mean_joint_speeds(result: Result, window: float = SPEED_WINDOW) -> np.ndarray:
-    """(N, 6) joint velocities averaged over the trailing `window` (s). With 0.0167° encoders
-    and velocities differenced from them, the applied damping jitters by one count per sample,
-    and the true joint speeds jitter by a few 1e-2 rad/s about their mean; the mean is the
-    joints' net motion, the quantity "the joints are at rest" is about."""
+    """(N, 6) true joint velocities (the logged finger_state, not the estimate) averaged over
+    the trailing `window` (s). With 0.0167° encoders and velocities differenced from them, the
+    applied damping jitters by one count per sample and the true speeds by 0.003-0.02 rad/s RMS
+    about their mean; the mean is the joints' net motion, the quantity "the joints are at rest"
+    is about (on the prototype under gravity: a slow drift along the equilibrium manifold,
+    docs/section7.md)."""
     qd = result.finger_state[:, 6:12]
     dt = float(np.median(np.diff(result.t))) if len(result.t) > 1 else 1.0
     n = max(1, int(round(window / dt)))

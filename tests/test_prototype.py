@@ -258,3 +258,18 @@ def test_a_user_obj_mesh_is_grasped():
     port = pd.ports.contacts
     c = port.Eval(port.get_system().GetMyContextFromRoot(ctx))
     assert c[0] > 0.3 and c[7] > 0.3 and np.all(np.isfinite(c[[2, 3, 9, 10]]))
+    # The observer's 3-D pose (read from the state, in floats) is the plant's: the COM,
+    # orientation and COM velocity of the object body.
+    plant = pd.ports.plant
+    pc = plant.GetMyContextFromRoot(ctx)
+    body = pd.backend._obj_body
+    X = plant.EvalBodyPoseInWorld(pc, body)
+    V = plant.EvalBodySpatialVelocityInWorld(pc, body)
+    p_WC = X.multiply(body.default_com())
+    v_WC = V.Shift(X.rotation().multiply(body.default_com())).translational()
+    pose = pd.ports.object_pose_3d.Eval(port.get_system().GetMyContextFromRoot(ctx))
+    np.testing.assert_allclose(pose[:3], p_WC, atol=1e-12)
+    q = X.rotation().ToQuaternion().wxyz()
+    np.testing.assert_allclose(pose[3:7] * np.sign(pose[3] * q[0]), q, atol=1e-12)
+    np.testing.assert_allclose(pose[7:10], V.rotational(), atol=1e-12)
+    np.testing.assert_allclose(pose[10:13], v_WC, atol=1e-12)
