@@ -14,6 +14,10 @@ Readings of the paper (Section 7, Tables III and V; docs/section7.md):
 - Inertias are not given: each link is a solid box of length L and a square cross-section of
   side ``hand.link_widths`` with the link's mass, its central inertia placed at the listed COM
   (I_xx = I_zz = m (L² + w²)/12, I_yy = m w²/6 in the link frame, y along the link).
+- The tips' collision mesh is the planar backend's ring mesh (tip_vtk, ``tip.vtk`` next to the
+  finger's SDFormat): rings about z of link 3, the grasp-plane normal about which the tip rolls,
+  fine along the rolling direction; 1.25x faster than Drake's sphere mesh at the same hint on the
+  cube, with the force law closer (docs/section7.md).
 - Table V is garbled; the reading consistent with styrene foam (~15-20 kg/m³) is a cube of side
   0.048 m and 2.1 g (19 kg/m³) and a sphere of radius 0.033 m (the printed "0.33") and 1.9 g
   (the printed "0.00019" ×10; 12.6 kg/m³). Both are uniform solids.
