@@ -210,6 +210,9 @@ def settle_verdict(result: Result, ser: Series | None = None,
     bad = np.nonzero(~ok)[0]
     t_s = float(t[bad[-1] + 1]) if len(bad) else float(t[0])
     window = t >= t[-1] - cfg.hold * (1 + 1e-9)
+    first = int(np.argmax(window))
+    if t[-1] - t[first] < cfg.hold * (1 - 1e-9) and first > 0:
+        window[first - 1] = True  # an irregular clock (logged at step ends): one sample before
     v = judge(t[window], np.stack([r.residual[window] for r in rels], axis=1),
               [r.tolerance for r in rels], [r.name for r in rels],
               pose_of(result.finger_state[window], result.object_state[window]),

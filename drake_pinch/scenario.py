@@ -124,6 +124,10 @@ class Initial:
 #: simulation.simulator.integration_scheme that lets the backend choose (the rolling backend:
 #: bogacki_shampine3 at accuracy >= 1e-9, runge_kutta5 below; drake_pinch.backends.rolling).
 AUTO_SCHEME = "auto"
+#: simulation.simulator.integration_scheme for sweeps on the rolling backend: its explicit scheme
+#: while the grasp moves, an implicit one with a longer step once it is slow, logged at step
+#: ends (drake_pinch.backends.rolling, SchemeSwitch). Other backends treat it as "auto".
+FAST_SCHEME = "fast"
 
 
 def _default_simulator() -> SimulatorConfig:
@@ -621,7 +625,7 @@ def validate(s: Scenario, force: bool = False) -> Scenario:
     if m.plant.time_step > 0.01:
         raise ScenarioError(
             f"simulation.plant.time_step must be <= 0.01 s, got {m.plant.time_step}")
-    schemes = (AUTO_SCHEME, *GetIntegrationSchemes())
+    schemes = (AUTO_SCHEME, FAST_SCHEME, *GetIntegrationSchemes())
     if m.simulator.integration_scheme not in schemes:
         raise ScenarioError(f"simulation.simulator.integration_scheme "
                             f"'{m.simulator.integration_scheme}' is unknown; allowed: "

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import math
 import signal
 import threading
 import time
@@ -11,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder, EventStatus, OutputPort, System
+from pydrake.systems.framework import DiagramBuilder, EventStatus, OutputPort, System, TriggerType
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, TrajectorySource
 
 from .backends import CONTACT_SIZE, Backend, PlantPorts, Sources, make_backend
@@ -39,6 +40,8 @@ class PinchDiagram:
         loggers: {name: VectorLogSink}, the Result fields.
         meshcat, visualization: given Meshcat and what visualize.add_visualization added.
         gamma_port, fd_port: the output ports feeding the controller's gamma_s and f_d.
+        step_hook: what make_simulator installs where the backend logs at step ends
+            (integration_scheme "fast" on the rolling backend): a _StepHook, else None.
     """
 
     diagram: object
@@ -50,6 +53,7 @@ class PinchDiagram:
     visualization: object = None  # visualize.Visualization when built with a Meshcat
     gamma_port: object = None
     fd_port: object = None
+    step_hook: object = None
 
     @property
     def ports(self) -> PlantPorts:
@@ -104,11 +108,15 @@ def build_diagram(scenario: Scenario, meshcat=None, gamma_source=None, fd_source
     loggers = {}
     if log:
         period = backend.log_period(s.simulation.log_period)
+        # Logged at step ends by the _StepHook (no periodic event capping the step), or every
+        # period.
+        trigger = ({TriggerType.kForced},) if getattr(backend, "logs_at_steps", False) \
+            else (period,)
         for name, port in (("finger_state", ports.finger_state),
                            ("object_state", ports.object_state),
                            ("torque", torque), ("gamma", gamma_source),
                            ("contacts", ports.contacts), *observed.items()):
-            loggers[name] = LogVectorOutput(port, builder, period)
+            loggers[name] = LogVectorOutput(port, builder, *trigger)
     visualization = None
     if meshcat is not None:
         from .visualize import add_visualization
@@ -150,14 +158,87 @@ def make_simulator(pd: PinchDiagram, s: Scenario, realtime_rate: float = 0.0):
     context = simulator.get_mutable_context()
     init = initial_state(pd, context, s)
     pd.backend.configure_simulator(simulator)
+    pd.step_hook = None
+    if getattr(pd.backend, "logs_at_steps", False):
+        pd.step_hook = _StepHook(pd, pd.backend.log_period(s.simulation.log_period))
+        simulator.set_monitor(pd.step_hook)
     simulator.set_target_realtime_rate(realtime_rate)
     return simulator, context, init
+
+
+def advance_to(simulator, pd: PinchDiagram, t_end: float):
+    """simulator.AdvanceTo(t_end), switching the integrator where the backend asks
+    (backend.scheme_switch: integration_scheme "fast"; otherwise exactly AdvanceTo). Returns at
+    t_end or when the monitor stopped the run; a run logged at step ends gets its last sample
+    at the time it ended. Returns the last SimulatorStatus."""
+    hook = pd.step_hook
+    while True:
+        status = simulator.AdvanceTo(t_end)
+        if hook is None or not hook.switch_pending:
+            break
+        hook.switch_pending = False
+        hook.switch.apply(simulator)
+    if hook is not None:
+        hook.log(simulator.get_context(), final=True)
+    return status
+
+
+def run_counts(simulator, pd: PinchDiagram) -> tuple[int, int]:
+    """(derivative evaluations, steps) of the run so far, over every integrator it used."""
+    hook = pd.step_hook
+    if hook is not None and hook.switch is not None:
+        return hook.switch.counts(simulator)
+    it = simulator.get_integrator()
+    return it.get_num_derivative_evaluations(), it.get_num_steps_taken()
 
 
 #: Largest simulated time between two checks of the state and the contacts (s), whatever the
 #: log period: the monitor checks at the first simulator step at or after each multiple (a
 #: discrete plant's step, 4 ms by default, is coarser: it checks every step).
 CHECK_PERIOD = 1e-3
+
+
+class _StepHook:
+    """The per-step work of a run logged at step ends (backend.logs_at_steps): publishes the
+    loggers at the first step end at or after each multiple of the log period (one sample per
+    period, within one step after its multiple, where steps are shorter than the period; one
+    per step where they are longer), and asks for the backend's integrator switches
+    (backend.scheme_switch) at checks at least CHECK_PERIOD apart: ``switch_pending`` then
+    ends AdvanceTo (advance_to applies the switch and goes on). It is the simulator's monitor
+    as make_simulator leaves it; simulate's _Monitor calls it."""
+
+    def __init__(self, pd: PinchDiagram, period: float):
+        self.loggers = list(pd.loggers.values())
+        self.period = period
+        self.next_log, self.last_log = 0.0, -math.inf
+        self.switch = getattr(pd.backend, "scheme_switch", None)
+        self.switch_pending = False
+        self.next_check = 0.0
+
+    def log(self, root_context, final: bool = False) -> None:
+        t = root_context.get_time()
+        if t <= self.last_log or (t < self.next_log and not final):
+            return
+        for logger in self.loggers:
+            logger.ForcedPublish(logger.GetMyContextFromRoot(root_context))
+        self.last_log = t
+        self.next_log = (math.floor(t / self.period + 1e-9) + 1) * self.period
+
+    def switch_due(self, root_context, t: float) -> bool:
+        """True (and switch_pending set) when the backend asks for an integrator switch."""
+        if self.switch is not None and not self.switch_pending and \
+                self.switch.due(root_context, t):
+            self.switch_pending = True
+        return self.switch_pending
+
+    def __call__(self, root_context):
+        self.log(root_context)
+        t = root_context.get_time()
+        if t >= self.next_check:
+            self.next_check = t + CHECK_PERIOD * (1 - 1e-6)
+            if self.switch_due(root_context, t):
+                return EventStatus.ReachedTermination(None, "integrator switch")
+        return EventStatus.Succeeded()
 
 
 class _Monitor:
@@ -186,6 +267,9 @@ class _Monitor:
             self._gap_port, self._dx = h.contacts, [CONTACT_SIZE * i + 6 for i in range(2)]
 
     def __call__(self, root_context):
+        hook = self.pd.step_hook
+        if hook is not None:
+            hook.log(root_context)
         t = root_context.get_time()
         if t < self.next_check:
             return EventStatus.Succeeded()
@@ -199,6 +283,8 @@ class _Monitor:
         if self.settle is not None and self.settle.update(t, root_context):
             self.message = self.settle.message
             return EventStatus.ReachedTermination(None, self.message)
+        if hook is not None and hook.switch_due(root_context, t):
+            return EventStatus.ReachedTermination(None, "integrator switch")  # advance_to
         if self.progress:
             wall = time.perf_counter() - self.t_wall0
             if wall - self.last_print >= 0.5:
@@ -289,7 +375,7 @@ def _signals_interrupt():
 
 
 def simulate(scenario: Scenario, meshcat=None, progress: bool | None = None,
-             realtime_rate: float = 0.0, html=None) -> Result:
+             realtime_rate: float = 0.0, html=None, stats: dict | None = None) -> Result:
     """Runs the scenario and returns its Result (metrics.summarize(result) reports on it).
 
     A run that loses a contact or diverges stops early with that status; everything logged up
@@ -299,6 +385,9 @@ def simulate(scenario: Scenario, meshcat=None, progress: bool | None = None,
     Args:
         html: a path: record the run in Meshcat (a localhost one is started when `meshcat` is
             None) and write it there as a standalone HTML page that plays from disk.
+        stats: a dict to fill with the integrator's work: "derivatives", "steps" and
+            "switches" ((t, scheme taken, derivatives until then) of integration_scheme "fast";
+            empty otherwise).
     """
     s = scenario
     progress = s.simulation.progress if progress is None else progress
@@ -319,7 +408,7 @@ def simulate(scenario: Scenario, meshcat=None, progress: bool | None = None,
     t0 = time.perf_counter()
     try:
         with _signals_interrupt():
-            simulator.AdvanceTo(s.simulation.duration)
+            advance_to(simulator, pd, s.simulation.duration)
     except KeyboardInterrupt as e:
         by = f"by {e}" if isinstance(e, Terminated) else "by the user"
         monitor.status, monitor.status_time = "interrupted", context.get_time()
@@ -330,6 +419,12 @@ def simulate(scenario: Scenario, meshcat=None, progress: bool | None = None,
             first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
             monitor.message = f"the simulation failed at t = {context.get_time():.4f} s: {first}"
     wall = time.perf_counter() - t0
+    if pd.step_hook is not None:  # the last sample of a run stopped by an exception
+        pd.step_hook.log(context, final=True)
+    if stats is not None:
+        stats["derivatives"], stats["steps"] = run_counts(simulator, pd)
+        switch = getattr(pd.backend, "scheme_switch", None)
+        stats["switches"] = list(switch.switches) if switch is not None else []
     if progress:
         # a closed terminal (SIGHUP) makes stderr fail: the run's data still comes back
         with contextlib.suppress(OSError):

@@ -54,17 +54,18 @@ from typing import NamedTuple
 
 import numpy as np
 from pydrake.common.value import Value
-from pydrake.systems.analysis import ApplySimulatorConfig
+from pydrake.systems.analysis import ApplySimulatorConfig, ResetIntegratorFromFlags
 from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
 from ..chain import FingerDynamics, chain_coefficients, finger_dynamics, mat_vec, njit
+from ..gamma import gamma_at
 from ..lyapunov import ENERGY_FIELDS, ENERGY_SIZE, PLANT_TERMS, LyapunovMonitor
 from ..profiles import moment_of_inertia, nearest_point, profile_for
-from ..scenario import AUTO_SCHEME, Scenario
+from ..scenario import AUTO_SCHEME, FAST_SCHEME, Scenario
 from . import CONTACT_SIZE, Backend, PlantPorts, Sources
 from .drawing import add_drawing
 
-__all__ = ["ENERGY_FIELDS", "ENERGY_SIZE", "RollingBackend", "RollingPinchPlant",
+__all__ = ["ENERGY_FIELDS", "ENERGY_SIZE", "RollingBackend", "RollingPinchPlant", "SchemeSwitch",
            "configure_simulator"]
 
 #: Integration schemes set by configure_simulator. Measured on the default scenario (5 s, both
@@ -90,6 +91,23 @@ SWEEP_ACCURACY = 1e-6
 MAX_STEP = 0.01
 #: Smallest step (s) before a run counts as diverged (measured smallest: 5.5·10⁻⁶ s, the first).
 MIN_STEP = 1e-10
+#: integration_scheme "fast" (scenario.FAST_SCHEME; SchemeSwitch): INTEGRATOR while the grasp
+#: moves, then IMPLICIT_SCHEME with steps up to IMPLICIT_MAX_STEP at IMPLICIT_ACCURACY (or the
+#: scenario's accuracy where looser) once it is slow (SchemeSwitch.slow), and back.
+IMPLICIT_SCHEME = "radau3"
+IMPLICIT_MAX_STEP = 0.05
+IMPLICIT_ACCURACY = 1e-6
+#: "Slow" (SchemeSwitch.slow): no joint and not the object turns faster than SLOW_SPEED (rad/s);
+#: over one step of IMPLICIT_MAX_STEP no tip's deformation changes by more than SLOW_DEFORMATION
+#: of itself, and neither γ_s nor f_d changes by more than SLOW_COMMAND (relative for f_d), as
+#: seen and, for γ_s, within the scenario's schedule over the next COMMAND_LOOKAHEAD.
+SLOW_SPEED = 5.0
+SLOW_DEFORMATION = 0.1
+SLOW_COMMAND = 1e-6
+COMMAND_LOOKAHEAD = IMPLICIT_MAX_STEP  # one implicit step: the next one cannot pass it
+#: Slow for this long (s) before the implicit scheme takes over; back at HYSTERESIS × the bounds.
+SLOW_HOLD = 0.05
+HYSTERESIS = 2.0
 #: Baumgarte rate κ (1/s) of the velocity-level rolling constraint, d/dt(Aᵀẋ) = -κ Aᵀẋ.
 BAUMGARTE = 50.0
 
@@ -521,10 +539,27 @@ class RollingBackend(Backend):
         builder.Connect(sources.gamma_s, monitor.GetInputPort("gamma_s"))
         builder.Connect(sources.f_d, monitor.GetInputPort("f_d"))
         self.monitor = monitor
+        self.sources = sources
         return {"energy": monitor.GetOutputPort("energy")}
+
+    sources = None  # the controller's Sources (add_observers)
+    #: The SchemeSwitch of a run with integration_scheme "fast" (set by configure_simulator;
+    #: None otherwise).
+    scheme_switch = None
+
+    @property
+    def logs_at_steps(self) -> bool:
+        """True where the loggers must not publish periodically (integration_scheme "fast":
+        a periodic log would cap the implicit scheme's step at the log period); sim.py then
+        publishes them at step ends, at least log_period apart."""
+        return self.scenario.simulation.simulator.integration_scheme == FAST_SCHEME
 
     def configure_simulator(self, simulator) -> None:
         configure_simulator(simulator, self.scenario)
+        self.scheme_switch = None
+        s = self.scenario
+        if self.logs_at_steps and not s.digital.sample_period > 0:
+            self.scheme_switch = SchemeSwitch(self.system, self.sources, s)
 
     def nominal_depth(self, force: float) -> float:
         return float(np.sqrt(force / self.scenario.tips.stiffness))  # f = k Δx² at rest, (7)
@@ -545,13 +580,115 @@ def configure_simulator(simulator, scenario: Scenario):
     Initialize(). Returns the integrator.
     """
     config = copy.copy(scenario.simulation.simulator)
-    if config.integration_scheme == AUTO_SCHEME:
+    if config.integration_scheme in (AUTO_SCHEME, FAST_SCHEME):  # "fast" starts explicit
         config.integration_scheme = INTEGRATOR if config.accuracy >= TIGHT_ACCURACY \
             else INTEGRATOR_TIGHT
     ApplySimulatorConfig(config, simulator)
-    integrator = simulator.get_mutable_integrator()
+    return _guard(simulator.get_mutable_integrator())
+
+
+def _guard(integrator):
     # A diverging run (an unstable model or scenario) then stops with an error instead of
     # crawling at ever smaller steps; correct runs take no step below ~5·10⁻⁶ s.
     integrator.set_requested_minimum_step_size(MIN_STEP)
     integrator.set_throw_on_minimum_step_size_violation(True)
     return integrator
+
+
+class SchemeSwitch:
+    """The integrator switches of integration_scheme "fast" (scenario.FAST_SCHEME).
+
+    The explicit scheme of "auto" (INTEGRATOR) is the fastest while the grasp moves: in the
+    first ~0.2 s accuracy bounds its step, and radau3, whose Jacobian Drake takes by finite
+    differences of the whole diagram, needs ~7x its derivatives there (INTEGRATOR). Once the
+    motion is slow, stability bounds the explicit step (the joint-damping mode, ~3·10³ 1/s:
+    ~1.4k steps/s) while an implicit scheme steps at its maximum. So: explicit until the grasp
+    has been slow (``slow``) for SLOW_HOLD, then IMPLICIT_SCHEME up to IMPLICIT_MAX_STEP; back
+    to explicit as soon as it no longer is slow at HYSTERESIS × the bounds, or γ_s of the
+    scenario's schedule will change within COMMAND_LOOKAHEAD (the paper's transition at 2 s
+    then runs explicit, from 0.05 s before it until it is slow again).
+
+    The bounds are per step of IMPLICIT_MAX_STEP, so that nothing can change much between two
+    checks of the run's monitor (sim._Monitor, which checks at every step, i.e. every
+    IMPLICIT_MAX_STEP at most once implicit): while implicit, each tip's deformation Δx_i
+    changes by at most HYSTERESIS × SLOW_DEFORMATION = 20 % of itself over a step at the rate
+    of the step's end, so a tip cannot lose its face between two checks without first moving
+    fast at a check, which switches back to the explicit scheme (and its ≤ 1 ms steps);
+    IMPLICIT_MAX_STEP = 10 ms also stays within GAP_GRACE_S = 20 ms of the grasp-loss check.
+
+    ``due(root_context, t)`` (called by the run's monitor at its checks) says whether to switch;
+    ``apply(simulator)`` then replaces the integrator between two AdvanceTo calls (Drake
+    re-initializes the simulator at the next AdvanceTo: the diagram has no initialization events
+    but the Meshcat one, so nothing else happens; a digital loop has some, and its sample events
+    cap the step anyway: the backend does not switch then).
+    """
+
+    def __init__(self, plant: RollingPinchPlant, sources: Sources, scenario: Scenario):
+        self.plant, self.sources, self.scenario = plant, sources, scenario
+        config = scenario.simulation.simulator
+        self.explicit = INTEGRATOR if config.accuracy >= TIGHT_ACCURACY else INTEGRATOR_TIGHT
+        self.explicit_config = (config.max_step_size, config.accuracy)
+        self.implicit_config = (IMPLICIT_MAX_STEP, max(IMPLICIT_ACCURACY, config.accuracy))
+        self.implicit = False
+        self.slow_since = None
+        self.last = None  # (t, γ_s, f_d) at the previous call
+        self.switches: list[tuple[float, str, int]] = []  # (t, scheme taken, derivatives before)
+        self.derivatives = self.steps = 0  # of the integrators already replaced
+
+    def _read(self, port, root_context):
+        return port.Eval(port.get_system().GetMyContextFromRoot(root_context))
+
+    def slow(self, root_context, t: float, factor: float = 1.0) -> bool:
+        """Whether the grasp is slow at `factor` × the bounds (module constants SLOW_*)."""
+        plant = self.plant
+        pc = plant.GetMyContextFromRoot(root_context)
+        x = pc.get_continuous_state_vector().CopyToVector()
+        h = IMPLICIT_MAX_STEP
+        command = [float(self._read(self.sources.gamma_s, root_context)[0]),
+                   float(self._read(self.sources.f_d, root_context)[0])]
+        last, self.last = self.last, (t, *command)
+        if np.max(np.abs(x[np.r_[9:15, 17]])) > factor * SLOW_SPEED:
+            return False
+        out = plant._eval.Eval(pc)
+        contacts, terms = out[_CONTACTS], out[_TERMS]
+        for i in range(2):
+            dx = contacts[CONTACT_SIZE * i + 6]
+            if dx > 0 and abs(terms[1 + i]) * h > factor * SLOW_DEFORMATION * dx:
+                return False
+        g = self.scenario.controller.gamma
+        if abs(gamma_at(g, t + COMMAND_LOOKAHEAD) - gamma_at(g, t)) > factor * SLOW_COMMAND:
+            return False
+        if last is None or t <= last[0]:
+            return True
+        rate = h / (t - last[0])
+        return (abs(command[0] - last[1]) * rate <= factor * SLOW_COMMAND
+                and abs(command[1] - last[2]) * rate <= factor * SLOW_COMMAND * abs(last[2]))
+
+    def due(self, root_context, t: float) -> bool:
+        if self.implicit:
+            return not self.slow(root_context, t, HYSTERESIS)
+        if not self.slow(root_context, t):
+            self.slow_since = None
+            return False
+        self.slow_since = t if self.slow_since is None else self.slow_since
+        return t - self.slow_since >= SLOW_HOLD
+
+    def apply(self, simulator) -> None:
+        """Replaces the integrator: explicit <-> implicit (call between AdvanceTo calls)."""
+        old = simulator.get_integrator()
+        self.derivatives += old.get_num_derivative_evaluations()
+        self.steps += old.get_num_steps_taken()
+        self.implicit = not self.implicit
+        self.slow_since = None
+        scheme = IMPLICIT_SCHEME if self.implicit else self.explicit
+        max_step, accuracy = self.implicit_config if self.implicit else self.explicit_config
+        ResetIntegratorFromFlags(simulator, scheme, max_step)
+        integrator = _guard(simulator.get_mutable_integrator())
+        integrator.set_target_accuracy(accuracy)
+        self.switches.append((simulator.get_context().get_time(), scheme, self.derivatives))
+
+    def counts(self, simulator) -> tuple[int, int]:
+        """(derivatives, steps) of the run so far, over every integrator it used."""
+        it = simulator.get_integrator()
+        return (self.derivatives + it.get_num_derivative_evaluations(),
+                self.steps + it.get_num_steps_taken())
