@@ -24,17 +24,18 @@ OBJECTS = ("parallel", "trapezoid", "halfdisk", "disk")
 GAMMAS = (0.0, 45.0, 90.0)
 # Every case runs until it has settled (drake_pinch.settle: simulation.settle on, the relations
 # held for 1 s with nothing creeping within 10 s), or up to this cap (simulated seconds).
-# Rolling: the paper's model reaches its relations in 11-20 s from the default ±4 mm contact
-# offsets (its rolling radius r - Δx is ~1 mm), and the curved objects then still roll on
-# their equilibrium manifold for ~15 s more (τ ≈ 3 s) before nothing moves by 1e-3° in 10 s;
-# the hydroelastic tips settle within ~2 s. Measured (summary.md's verdict and "why not
-# settled" columns): on the rolling model the trapezoid converges with τ ≈ 10 s (its
-# relations still 2-12× their tolerances at 40 s) and would need ~70-90 s, the transitions
-# (γ_s from 2 s) still turn by 2e-6-3e-5 rad/s at 40 s; on the hydroelastic tips the disk at
-# γ_s = 0° and 90° keeps rolling along its equilibrium manifold (5.7e-4-1e-3 rad/s at 5 s:
-# never settles), and the half-disk at γ_s = 0° and its transition end 0.42° off eq. (27)
-# (tolerance 0.3°: never reached).
-DURATION = {"hydroelastic": 5.0, "rolling": 40.0}
+# Rolling, in the sweep setting integration_scheme "fast" (FAST below; docs/scenarios.md):
+# measured on this code (summary.md's "settling time" / "ended at"), every case settles before
+# the cap: the disk in ~1 s (stops at ~2.4 s), parallel 11-20 s (stops at 21-37 s), half-disk
+# 15-21 s (28-41 s), the transitions (γ_s from 2 s) 23-28 s (42-52 s) and the trapezoid, which
+# converges with τ ≈ 10 s, 43-64 s (70-107 s); 150 s leaves the slowest ~40 % margin. The
+# hydroelastic tips settle within ~2 s; on them the disk at γ_s = 0° and 90° keeps rolling
+# along its equilibrium manifold (5.7e-4-1e-3 rad/s at 5 s: never settles), and the half-disk
+# at γ_s = 0° and its transition end 0.42° off eq. (27) (tolerance 0.3°: never reached).
+DURATION = {"hydroelastic": 5.0, "rolling": 150.0}
+#: simulation.simulator.integration_scheme per backend where not the default: the rolling cases
+#: run in the sweep setting (scenario.FAST_SCHEME, docs/scenarios.md).
+FAST = {"rolling": "fast"}
 BACKENDS = tuple(DURATION)  # the planar plants of Section 6 ("both")
 
 
@@ -69,6 +70,8 @@ def scenario_for(case: Case):
     s.name = case.name
     s.simulation.backend = case.backend
     s.simulation.duration = DURATION[case.backend]  # the cap
+    if case.backend in FAST:
+        s.simulation.simulator.integration_scheme = FAST[case.backend]
     s.simulation.settle.enabled = True
     s.simulation.progress = False
     return validate(s)

@@ -4,7 +4,7 @@ through the transient, radau3 with long steps once the grasp is slow, logged at 
 The disk at γ_s = 45° settles in ~1.1 s (simulation.settle stops it ~1 s later), so both runs
 are short. The default run (integration_scheme auto, accuracy 1e-8) is the reference: the
 rolling model's report tolerances are 1e-3°, and the fast mode must keep the settled
-equilibrium within 1e-4° of it (measured: ~1e-7°, see docs/results.md)."""
+equilibrium within 1e-4° of it (measured on the disk: < 1e-6°; docs/results.md)."""
 
 from __future__ import annotations
 
@@ -42,7 +42,7 @@ def test_fast_settles_on_the_default_equilibrium(runs):
     assert st0["switches"] == []
     assert st1["switches"] and st1["switches"][0][1] == "radau3"
     assert st1["switches"][0][0] < 0.5
-    assert st1["derivatives"] < 0.5 * st0["derivatives"]
+    assert st1["derivatives"] < st0["derivatives"]  # (a 2 s run: mostly the transient)
     # Every relation of the equilibrium report within 1e-4 of the default's (° for the angle
     # relations, N for the forces, rad/s for the speeds; eq. 24 in m², ~1e-13 here).
     for name, rel in s0["equilibrium"].items():
@@ -56,11 +56,12 @@ def test_fast_settles_on_the_default_equilibrium(runs):
 
 
 def test_fast_energy_balance(runs):
-    """V + ∫W dt = V(0) (eq. 32-33): the implicit phase runs at accuracy 1e-6, so the balance
-    holds to ~1e-9 J (measured 1.5e-9 J over 20 s on the parallel object), not 4e-11 J."""
+    """V + ∫W dt = V(0) (eq. 32-33) to the bound of the default scheme's test (test_rolling):
+    radau3 runs at the scenario's accuracy (1e-8) too (measured 2-5e-10 J over 20 s on the
+    parallel object, against 4e-11 J with the explicit scheme throughout)."""
     r = runs["fast"][0]
     balance = r.energy[:, 4] - r.energy[0, 4]
-    assert np.abs(balance).max() <= 5e-9
+    assert np.abs(balance).max() <= 1e-9
     assert r.energy[-1, 2] > 1e-3  # it did dissipate
 
 
@@ -75,9 +76,9 @@ def test_fast_logs_at_step_ends(runs):
     assert np.all(np.diff(bins) >= 1) and dt.min() > 0
     t_switch = st1["switches"][0][0]
     assert np.median(dt[r1.t[1:] < t_switch]) < 1.5 * period
-    assert dt[r1.t[:-1] > t_switch].max() >= 0.05 * (1 - 1e-9)  # IMPLICIT_MAX_STEP, not 1 ms
+    assert dt[r1.t[:-1] > t_switch].max() > 10 * period  # IMPLICIT_MAX_STEP, not 1 ms
     assert r1.status_message.startswith("settled:")
-    assert len(r1.t) < 0.2 * len(r0.t)
+    assert len(r1.t) < 0.5 * len(r0.t)
     assert r1.t[0] == 0.0
 
 

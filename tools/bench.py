@@ -2,10 +2,16 @@
 equilibrium residuals of Section 4 at the end of the run.
 
 Usage: python tools/bench.py [--backend hydroelastic|rolling] [--duration 5] [--time-step DT]
-                             [--resolution-hint H]
+                             [--resolution-hint H] [--schemes auto,fast]
 
 For the rolling backend it first prints the cost of one derivative evaluation and its split
-(plant / controller / Lyapunov monitor / framework), measured on the first case.
+(plant / controller / Lyapunov monitor / framework), measured on the first case, for each
+integration scheme of --schemes (default "auto,fast": today's default and the sweep setting,
+docs/scenarios.md), then runs every case in each scheme, interleaved, and prints the real-time
+factors, the derivatives and, for the schemes after the first, how far the final equilibrium
+report's residuals are from the first's. Every backend ends with the runs per core-hour of one
+case (20 s rolling, 5 s hydroelastic: each run is one process on one core; the process's CPU
+time of the cases, scaled to that duration).
 """
 
 import argparse
@@ -16,7 +22,7 @@ from drake_pinch.backends import backend_names
 from drake_pinch.gamma import PAPER_TRANSITION
 from drake_pinch.metrics import summarize
 from drake_pinch.scenario import load_scenario, scenario_variant
-from drake_pinch.sim import simulate
+from drake_pinch.sim import advance_to, run_counts, simulate
 
 CASES = [
     ("paper-parallel", 0.0, False), ("paper-parallel", 45.0, False),
@@ -25,6 +31,8 @@ CASES = [
     ("paper-halfdisk", 0.0, False), ("paper-halfdisk", None, True),
     ("paper-disk", 45.0, False),
 ]
+#: The case length of the runs-per-core-hour line, per backend (s simulated).
+CORE_HOUR_CASE = {"rolling": 20.0, "hydroelastic": 5.0}
 
 
 @contextmanager
@@ -58,7 +66,7 @@ def _timed(methods, totals):
             setattr(cls, name, original)
 
 
-def derivative_cost(s, duration: float = 1.0) -> None:
+def derivative_cost(s, duration: float = 1.0, scheme: str = "auto") -> None:
     """Prints CPU time per derivative evaluation of the rolling diagram and its split. The
     plant's, controller's and monitor's shares are their Python callbacks timed in place (the
     compiled kernels they call included, nested callbacks excluded); "framework" is the rest
@@ -69,17 +77,16 @@ def derivative_cost(s, duration: float = 1.0) -> None:
     from drake_pinch.lyapunov import LyapunovMonitor
     from drake_pinch.sim import build_diagram, make_simulator
 
-    s.simulation.duration = duration
+    s = scenario_variant(s, {"simulation.duration": duration,
+                             "simulation.simulator.integration_scheme": scheme})
 
     def run():
         pd = build_diagram(s)
         simulator, _, _ = make_simulator(pd, s)
         simulator.Initialize()
-        integrator = simulator.get_integrator()
         c0 = time.process_time()
-        simulator.AdvanceTo(duration)
-        return time.process_time() - c0, integrator.get_num_derivative_evaluations(), \
-            integrator.get_num_steps_taken()
+        advance_to(simulator, pd, duration)
+        return (time.process_time() - c0, *run_counts(simulator, pd))
 
     cpu, n, steps = run()
     totals = {}
@@ -93,12 +100,27 @@ def derivative_cost(s, duration: float = 1.0) -> None:
     parts = [totals.get(c.__name__, 0.0) for c in (RollingPinchPlant, PinchController,
                                                     LyapunovMonitor)]
     us = 1e6 / n_timed
-    print(f"derivative cost (first {duration:g} s of {s.name}, {n} derivatives, {steps} steps, "
+    print(f"derivative cost ({scheme}, first {duration:g} s of {s.name}, {n} derivatives, "
+          f"{steps} steps, "
           f"{n / duration:.0f} derivatives/s): {cpu / n * 1e6:.1f} us CPU each, all included; "
           f"split (timed run, {cpu_timed * us:.1f} us): plant {parts[0] * us:.1f}, controller "
           f"{parts[1] * us:.1f}, monitor {parts[2] * us:.1f}, framework "
           f"{(cpu_timed - sum(parts)) * us:.1f} us; kernels: "
           f"{'compiled (numba)' if JIT else 'pure Python (numba missing)'}", flush=True)
+
+
+def _case_scenario(a, preset, gamma, transition, scheme):
+    changes = {"controller.gamma": PAPER_TRANSITION} if transition else {
+        "controller.gamma.kind": "constant", "controller.gamma.gamma_deg": gamma}
+    changes.update({"simulation.backend": a.backend, "simulation.duration": a.duration,
+                    "simulation.progress": False})
+    if scheme is not None:
+        changes["simulation.simulator.integration_scheme"] = scheme
+    if a.time_step:
+        changes["simulation.plant.time_step"] = a.time_step
+    if a.resolution_hint:
+        changes["tips.resolution_hint"] = a.resolution_hint
+    return scenario_variant(load_scenario(preset), changes)
 
 
 def main():
@@ -107,42 +129,59 @@ def main():
     p.add_argument("--duration", type=float, default=5.0, help="simulated seconds per case")
     p.add_argument("--time-step", type=float, help="discrete plant step (hydroelastic), s")
     p.add_argument("--resolution-hint", type=float, help="tip mesh resolution hint, m")
+    p.add_argument("--schemes", default="auto,fast",
+                   help="rolling: simulation.simulator.integration_scheme values to compare")
     a = p.parse_args()
+    schemes = a.schemes.split(",") if a.backend == "rolling" else [None]
     if a.backend == "rolling":
-        derivative_cost(scenario_variant(load_scenario(CASES[0][0]), {
+        base = scenario_variant(load_scenario(CASES[0][0]), {
             "simulation.backend": "rolling", "simulation.progress": False,
-            "controller.gamma.kind": "constant", "controller.gamma.gamma_deg": CASES[0][1]}))
-    print(f"backend {a.backend}, {a.duration:g} s simulated per case")
-    print(f"{'case':34s} {'RTF':>6s} {'wall s':>7s}  {'par°':>8s} {'|fc-fd| N':>9s} "
-          f"{'(27)_1°':>8s} {'(27)_2°':>8s} {'max|qd|':>8s} {'settle s':>8s}  status")
-    total_sim = total_wall = 0.0
+            "controller.gamma.kind": "constant", "controller.gamma.gamma_deg": CASES[0][1]})
+        for scheme in schemes:
+            derivative_cost(base, scheme=scheme)
+    print(f"backend {a.backend}, {a.duration:g} s simulated per case"
+          + (f", schemes {', '.join(schemes)} interleaved" if schemes[0] else ""))
+    print(f"{'case':34s} {'scheme':>6s} {'RTF':>6s} {'wall s':>7s} {'cpu s':>6s} "
+          f"{'derivs':>7s}  {'par°':>8s} {'|fc-fd| N':>9s} {'(27)_1°':>8s} {'(27)_2°':>8s} "
+          f"{'max|qd|':>8s} {'settle s':>8s} {'Δres':>8s}  status")
+    totals = {sc: {"sim": 0.0, "wall": 0.0, "cpu": 0.0, "derivs": 0} for sc in schemes}
     for preset, gamma, transition in CASES:
-        changes = {"controller.gamma": PAPER_TRANSITION} if transition else {
-            "controller.gamma.kind": "constant", "controller.gamma.gamma_deg": gamma}
-        changes.update({"simulation.backend": a.backend, "simulation.duration": a.duration,
-                        "simulation.progress": False})
-        if a.time_step:
-            changes["simulation.plant.time_step"] = a.time_step
-        if a.resolution_hint:
-            changes["tips.resolution_hint"] = a.resolution_hint
-        s = scenario_variant(load_scenario(preset), changes)
-        t0 = time.perf_counter()
-        r = simulate(s)
-        wall = time.perf_counter() - t0
-        sm = summarize(r)
-        eq = {k: v for k, v in sm["equilibrium"].items()}
-        res = [v["residual"] for v in eq.values()]
         name = f"{preset} " + ("90->0 transition" if transition else f"gamma={gamma:g}")
-        fc = max(abs(res[1]), abs(res[2]))
-        settle = sm["settling_time"]
-        print(f"{name:34s} {sm['real_time_factor']:6.2f} {wall:7.1f}  {res[0]:+8.3f} "
-              f"{fc:9.2e} {res[3]:+8.3f} {res[4]:+8.3f} {res[-1]:8.1e} "
-              f"{settle if settle is not None else float('nan'):8.2f}  "
-              f"{sm['status']}{'' if sm['equilibrium_ok'] else ' (report: FAIL)'}", flush=True)
-        total_sim += sm["duration"]
-        total_wall += sm["wall_time_s"]
-    print(f"overall: {total_sim:.1f} s simulated in {total_wall:.1f} s of simulation wall time "
-          f"= {total_sim / total_wall:.2f}x real time")
+        first = None
+        for scheme in schemes:
+            s = _case_scenario(a, preset, gamma, transition, scheme)
+            stats = {}
+            c0 = time.process_time()
+            r = simulate(s, stats=stats)
+            cpu = time.process_time() - c0
+            sm = summarize(r)
+            res = [v["residual"] for v in sm["equilibrium"].values()]
+            first = res if first is None else first
+            # largest change of the report's residuals against the first scheme's (° / N)
+            dres = max(abs(x - y) for x, y in zip(res, first, strict=True))
+            fc = max(abs(res[1]), abs(res[2]))
+            settle = sm["settling_time"]
+            print(f"{name:34s} {scheme or '-':>6s} {sm['real_time_factor']:6.2f} "
+                  f"{sm['wall_time_s']:7.1f} {cpu:6.1f} {stats['derivatives']:7d}  "
+                  f"{res[0]:+8.3f} {fc:9.2e} {res[3]:+8.3f} {res[4]:+8.3f} {res[-1]:8.1e} "
+                  f"{settle if settle is not None else float('nan'):8.2f} {dres:8.1e}  "
+                  f"{sm['status']}{'' if sm['equilibrium_ok'] else ' (report: FAIL)'}",
+                  flush=True)
+            tot = totals[scheme]
+            tot["sim"] += sm["duration"]
+            tot["wall"] += sm["wall_time_s"]
+            tot["cpu"] += cpu
+            tot["derivs"] += stats["derivatives"]
+    case_s = CORE_HOUR_CASE.get(a.backend, a.duration)
+    for scheme, tot in totals.items():
+        label = f" ({scheme})" if scheme else ""
+        print(f"overall{label}: {tot['sim']:.1f} s simulated in {tot['wall']:.1f} s of simulation "
+              f"wall time = {tot['sim'] / tot['wall']:.2f}x real time; "
+              f"{tot['derivs'] / tot['sim']:.0f} derivatives per simulated s, "
+              f"{tot['derivs'] / tot['cpu']:.0f} per CPU s")
+        print(f"runs per core-hour{label}, one {case_s:g} s {a.backend} case: "
+              f"{3600 * tot['sim'] / (tot['cpu'] * case_s):.0f} "
+              f"(process CPU {tot['cpu'] * case_s / tot['sim']:.2f} s per case)")
 
 
 if __name__ == "__main__":

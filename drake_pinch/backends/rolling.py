@@ -92,16 +92,19 @@ MAX_STEP = 0.01
 #: Smallest step (s) before a run counts as diverged (measured smallest: 5.5·10⁻⁶ s, the first).
 MIN_STEP = 1e-10
 #: integration_scheme "fast" (scenario.FAST_SCHEME; SchemeSwitch): INTEGRATOR while the grasp
-#: moves, then IMPLICIT_SCHEME with steps up to IMPLICIT_MAX_STEP at IMPLICIT_ACCURACY (or the
-#: scenario's accuracy where looser) once it is slow (SchemeSwitch.slow), and back.
+#: moves, then IMPLICIT_SCHEME with steps up to IMPLICIT_MAX_STEP at the same accuracy once it
+#: is slow (SchemeSwitch.slow), and back.
 IMPLICIT_SCHEME = "radau3"
-IMPLICIT_MAX_STEP = 0.05
-IMPLICIT_ACCURACY = 1e-6
+IMPLICIT_MAX_STEP = 0.1
 #: "Slow" (SchemeSwitch.slow): no joint and not the object turns faster than SLOW_SPEED (rad/s);
 #: over one step of IMPLICIT_MAX_STEP no tip's deformation changes by more than SLOW_DEFORMATION
 #: of itself, and neither γ_s nor f_d changes by more than SLOW_COMMAND (relative for f_d), as
 #: seen and, for γ_s, within the scenario's schedule over the next COMMAND_LOOKAHEAD.
-SLOW_SPEED = 5.0
+#: SLOW_SPEED measured at accuracy 1e-8 (derivatives of the whole run): parallel γ_s = 0°, 20 s:
+#: 1 rad/s switches at 1.29 s, 52.9k; 0.5 rad/s at 1.79 s, 52.1k; 2 at 0.26 s, 65.1k (radau3
+#: in the late transient costs more than the explicit scheme); to settled: trapezoid at 45°
+#: 88k (1 rad/s) against 93k (5 rad/s), half-disk transition 74k against 92k.
+SLOW_SPEED = 1.0
 SLOW_DEFORMATION = 0.1
 SLOW_COMMAND = 1e-6
 COMMAND_LOOKAHEAD = IMPLICIT_MAX_STEP  # one implicit step: the next one cannot pass it
@@ -598,23 +601,31 @@ def _guard(integrator):
 class SchemeSwitch:
     """The integrator switches of integration_scheme "fast" (scenario.FAST_SCHEME).
 
-    The explicit scheme of "auto" (INTEGRATOR) is the fastest while the grasp moves: in the
-    first ~0.2 s accuracy bounds its step, and radau3, whose Jacobian Drake takes by finite
-    differences of the whole diagram, needs ~7x its derivatives there (INTEGRATOR). Once the
+    Measured (docs/results.md, "rolling: levers"): the 1 ms periodic log capped every step at
+    1 ms whatever the scheme; without it, radau3 once slow takes ~9x fewer derivatives than
+    bogacki_shampine3 on a run to its settled equilibrium (max step 0.1 s: 93k derivatives on
+    the trapezoid at 45° against 111k at 0.05 s and 144k at 0.02 s; accuracy 1e-8 keeps its
+    settled pose within 2e-5° of "auto", 1e-7 and 1e-6 leave it 5e-4° and 0.016° apart along
+    the equilibrium manifold). The explicit scheme of "auto" (INTEGRATOR) is the fastest while
+    the grasp moves: in the first ~0.2 s accuracy bounds its step, and radau3, whose Jacobian
+    Drake takes by finite differences of the whole diagram, needs ~7x its derivatives there
+    (INTEGRATOR). Once the
     motion is slow, stability bounds the explicit step (the joint-damping mode, ~3·10³ 1/s:
     ~1.4k steps/s) while an implicit scheme steps at its maximum. So: explicit until the grasp
     has been slow (``slow``) for SLOW_HOLD, then IMPLICIT_SCHEME up to IMPLICIT_MAX_STEP; back
     to explicit as soon as it no longer is slow at HYSTERESIS × the bounds, or γ_s of the
     scenario's schedule will change within COMMAND_LOOKAHEAD (the paper's transition at 2 s
-    then runs explicit, from 0.05 s before it until it is slow again).
+    then runs explicit, from one implicit step before it until it is slow again).
 
     The bounds are per step of IMPLICIT_MAX_STEP, so that nothing can change much between two
     checks of the run's monitor (sim._Monitor, which checks at every step, i.e. every
-    IMPLICIT_MAX_STEP at most once implicit): while implicit, each tip's deformation Δx_i
-    changes by at most HYSTERESIS × SLOW_DEFORMATION = 20 % of itself over a step at the rate
-    of the step's end, so a tip cannot lose its face between two checks without first moving
-    fast at a check, which switches back to the explicit scheme (and its ≤ 1 ms steps);
-    IMPLICIT_MAX_STEP = 10 ms also stays within GAP_GRACE_S = 20 ms of the grasp-loss check.
+    IMPLICIT_MAX_STEP at most once implicit, instead of every 1 ms): while implicit, each tip's
+    deformation Δx_i changes by at most HYSTERESIS × SLOW_DEFORMATION = 20 % of itself over a
+    step at the rate of the step's end, so a tip cannot lose its face between two checks
+    without first deforming fast at a check, which switches back to the explicit scheme (steps
+    ≤ ~1 ms, checks every 1 ms); only a change of inputs the switch does not watch (a
+    disturbance system added with build_diagram's extend) could, and such runs should use
+    "auto". A loss is timed to the check that saw it: one implicit step late at most.
 
     ``due(root_context, t)`` (called by the run's monitor at its checks) says whether to switch;
     ``apply(simulator)`` then replaces the integrator between two AdvanceTo calls (Drake
@@ -628,7 +639,7 @@ class SchemeSwitch:
         config = scenario.simulation.simulator
         self.explicit = INTEGRATOR if config.accuracy >= TIGHT_ACCURACY else INTEGRATOR_TIGHT
         self.explicit_config = (config.max_step_size, config.accuracy)
-        self.implicit_config = (IMPLICIT_MAX_STEP, max(IMPLICIT_ACCURACY, config.accuracy))
+        self.implicit_config = (IMPLICIT_MAX_STEP, config.accuracy)
         self.implicit = False
         self.slow_since = None
         self.last = None  # (t, γ_s, f_d) at the previous call
