@@ -92,10 +92,16 @@ MAX_STEP = 0.01
 #: Smallest step (s) before a run counts as diverged (measured smallest: 5.5·10⁻⁶ s, the first).
 MIN_STEP = 1e-10
 #: integration_scheme "fast" (scenario.FAST_SCHEME; SchemeSwitch): INTEGRATOR while the grasp
-#: moves, then IMPLICIT_SCHEME with steps up to IMPLICIT_MAX_STEP at the same accuracy once it
-#: is slow (SchemeSwitch.slow), and back.
+#: moves, then IMPLICIT_SCHEME with steps up to IMPLICIT_MAX_STEP at IMPLICIT_ACCURACY_FACTOR ×
+#: the scenario's accuracy once it is slow (SchemeSwitch.slow), and back.
 IMPLICIT_SCHEME = "radau3"
 IMPLICIT_MAX_STEP = 0.1
+#: IMPLICIT_ACCURACY_FACTOR measured on the trapezoid run to its settled pose (the most
+#: sensitive case: its pose along the equilibrium manifold remembers the whole creep), against
+#: "auto" (itself within 1.4e-6° of accuracy 1e-10 at γ_s = 90°): factor 1: 1.5e-4° (γ_s = 90°),
+#: 1.3e-5° (45°), 86k/88k derivatives; 0.3: 1.4e-5°, 7.7e-6°, 107k/119k; 0.1: 9.4e-7°, 9.7e-6°,
+#: 148k/153k (auto: 561k/616k). The relations of the report agree to < 1e-7 at all three.
+IMPLICIT_ACCURACY_FACTOR = 0.3
 #: "Slow" (SchemeSwitch.slow): no joint and not the object turns faster than SLOW_SPEED (rad/s);
 #: over one step of IMPLICIT_MAX_STEP no tip's deformation changes by more than SLOW_DEFORMATION
 #: of itself, and neither γ_s nor f_d changes by more than SLOW_COMMAND (relative for f_d), as
@@ -603,13 +609,13 @@ class SchemeSwitch:
 
     Measured (docs/results.md, "rolling: levers"): the 1 ms periodic log capped every step at
     1 ms whatever the scheme; without it, radau3 once slow takes ~9x fewer derivatives than
-    bogacki_shampine3 on a run to its settled equilibrium (max step 0.1 s: 93k derivatives on
-    the trapezoid at 45° against 111k at 0.05 s and 144k at 0.02 s; accuracy 1e-8 keeps its
-    settled pose within 2e-5° of "auto", 1e-7 and 1e-6 leave it 5e-4° and 0.016° apart along
-    the equilibrium manifold). The explicit scheme of "auto" (INTEGRATOR) is the fastest while
-    the grasp moves: in the first ~0.2 s accuracy bounds its step, and radau3, whose Jacobian
-    Drake takes by finite differences of the whole diagram, needs ~7x its derivatives there
-    (INTEGRATOR). Once the
+    bogacki_shampine3 on a run to its settled equilibrium (at accuracy 1e-8, max step 0.1 s:
+    93k derivatives on the trapezoid at 45° against 111k at 0.05 s and 144k at 0.02 s;
+    accuracy 1e-8 keeps its settled pose within 2e-5° of "auto", 1e-7 and 1e-6 leave it
+    5e-4° and 0.016° apart along the equilibrium manifold; IMPLICIT_ACCURACY_FACTOR). The
+    explicit scheme of "auto" (INTEGRATOR) is the fastest while the grasp moves: in the first
+    ~0.2 s accuracy bounds its step, and radau3, whose Jacobian Drake takes by finite
+    differences of the whole diagram, needs ~7x its derivatives there (INTEGRATOR). Once the
     motion is slow, stability bounds the explicit step (the joint-damping mode, ~3·10³ 1/s:
     ~1.4k steps/s) while an implicit scheme steps at its maximum. So: explicit until the grasp
     has been slow (``slow``) for SLOW_HOLD, then IMPLICIT_SCHEME up to IMPLICIT_MAX_STEP; back
@@ -639,7 +645,7 @@ class SchemeSwitch:
         config = scenario.simulation.simulator
         self.explicit = INTEGRATOR if config.accuracy >= TIGHT_ACCURACY else INTEGRATOR_TIGHT
         self.explicit_config = (config.max_step_size, config.accuracy)
-        self.implicit_config = (IMPLICIT_MAX_STEP, config.accuracy)
+        self.implicit_config = (IMPLICIT_MAX_STEP, IMPLICIT_ACCURACY_FACTOR * config.accuracy)
         self.implicit = False
         self.slow_since = None
         self.last = None  # (t, γ_s, f_d) at the previous call
