@@ -41,7 +41,7 @@ class PinchDiagram:
         meshcat, visualization: given Meshcat and what visualize.add_visualization added.
         gamma_port, fd_port: the output ports feeding the controller's gamma_s and f_d.
         step_hook: what make_simulator installs where the backend logs at step ends
-            (integration_scheme "fast" on the rolling backend): a _StepHook, else None.
+            (backend.logs_at_steps, e.g. integration_scheme "fast"): a _StepHook, else None.
     """
 
     diagram: object
@@ -194,7 +194,9 @@ def run_counts(simulator, pd: PinchDiagram) -> tuple[int, int]:
 
 #: Largest simulated time between two checks of the state and the contacts (s), whatever the
 #: log period: the monitor checks at the first simulator step at or after each multiple (a
-#: discrete plant's step, 4 ms by default, is coarser: it checks every step).
+#: discrete plant's step, 4 ms by default, is coarser: it checks every step; so is the implicit
+#: step of integration_scheme "fast" once the grasp is slow, up to 0.1 s: the backend's
+#: scheme_switch must keep a grasp from being lost between two checks, docs/scenarios.md).
 CHECK_PERIOD = 1e-3
 
 
