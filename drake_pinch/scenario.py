@@ -625,7 +625,7 @@ def validate(s: Scenario, force: bool = False) -> Scenario:
     if m.plant.time_step > 0.01:
         raise ScenarioError(
             f"simulation.plant.time_step must be <= 0.01 s, got {m.plant.time_step}")
-    schemes = (AUTO_SCHEME, FAST_SCHEME, *GetIntegrationSchemes())
+    schemes = (AUTO_SCHEME, *GetIntegrationSchemes(), FAST_SCHEME)
     if m.simulator.integration_scheme not in schemes:
         raise ScenarioError(f"simulation.simulator.integration_scheme "
                             f"'{m.simulator.integration_scheme}' is unknown; allowed: "
