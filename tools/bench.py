@@ -11,7 +11,8 @@ docs/scenarios.md), then runs every case in each scheme, interleaved, and prints
 factors, the derivatives and, for the schemes after the first, how far the final equilibrium
 report's residuals are from the first's. Every backend ends with the runs per core-hour of one
 case (20 s rolling, 5 s hydroelastic: each run is one process on one core; the process's CPU
-time of the cases, scaled to that duration).
+time of simulate() for the cases, set-up included, scaled to that duration: exact with
+--duration equal to it).
 """
 
 import argparse
@@ -175,10 +176,10 @@ def main():
     case_s = CORE_HOUR_CASE.get(a.backend, a.duration)
     for scheme, tot in totals.items():
         label = f" ({scheme})" if scheme else ""
+        derivs = (f"; {tot['derivs'] / tot['sim']:.0f} derivatives per simulated s, "
+                  f"{tot['derivs'] / tot['cpu']:.0f} per CPU s") if tot["derivs"] else ""
         print(f"overall{label}: {tot['sim']:.1f} s simulated in {tot['wall']:.1f} s of simulation "
-              f"wall time = {tot['sim'] / tot['wall']:.2f}x real time; "
-              f"{tot['derivs'] / tot['sim']:.0f} derivatives per simulated s, "
-              f"{tot['derivs'] / tot['cpu']:.0f} per CPU s")
+              f"wall time = {tot['sim'] / tot['wall']:.2f}x real time{derivs}")
         print(f"runs per core-hour{label}, one {case_s:g} s {a.backend} case: "
               f"{3600 * tot['sim'] / (tot['cpu'] * case_s):.0f} "
               f"(process CPU {tot['cpu'] * case_s / tot['sim']:.2f} s per case)")
