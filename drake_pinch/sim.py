@@ -260,6 +260,7 @@ class _Monitor:
         self.t_wall0 = time.perf_counter()
         self.last_print = -1.0
         self.next_check = 0.0
+        self.stop = StopRequest()  # set by _signals_interrupt's handler
         h = pd.ports
         # The cheapest port that tells whether each tip touches: the backend's "gaps" (Δx per
         # tip) where it has one, else Δx of the full contact sample.
@@ -273,6 +274,8 @@ class _Monitor:
         if hook is not None:
             hook.log(root_context)
         t = root_context.get_time()
+        if self.stop.signum is not None:  # SIGTERM/SIGHUP/Ctrl-C seen (_signals_interrupt)
+            return EventStatus.ReachedTermination(None, "interrupted")
         if t < self.next_check:
             return EventStatus.Succeeded()
         # (less a hair: a check lands on the log times of a log period <= CHECK_PERIOD, where
@@ -335,7 +338,8 @@ class _Monitor:
 
 
 class Terminated(KeyboardInterrupt):
-    """SIGTERM or SIGHUP during simulate: ends the run as Ctrl-C does (status interrupted)."""
+    """A second SIGTERM or SIGHUP during simulate (the first one ends the run at the next
+    step, see _signals_interrupt): raised at once, ends the run as Ctrl-C does."""
 
     def __init__(self, signum: int):
         super().__init__(signal.Signals(signum).name)
@@ -351,10 +355,25 @@ STOP_SIGNALS = tuple(getattr(signal, n) for n in ("SIGTERM", "SIGHUP") if hasatt
 END_RUN_ON_SIGNALS = True
 
 
+class StopRequest:
+    """The first stop signal of a run (its number, None before): the run's monitor ends
+    AdvanceTo at the next step when it is set."""
+
+    signum: int | None = None
+
+
 @contextmanager
-def _signals_interrupt():
-    """While inside: SIGTERM and SIGHUP raise Terminated (a KeyboardInterrupt), so that a
-    killed run keeps its data as Ctrl-C does; the previous handlers come back afterwards.
+def _signals_interrupt(stop: StopRequest):
+    """While inside: SIGTERM, SIGHUP and Ctrl-C (SIGINT) set `stop`, and the run's monitor ends
+    the run at its next step (status interrupted: the data is kept); the previous handlers
+    come back afterwards. A second signal of the same kind raises at once (Terminated or
+    KeyboardInterrupt), for a run that does not reach its next step.
+
+    The handler only records the signal because an exception raised by a Python signal handler
+    lands in whatever Python code runs then, which in a simulation is mostly a LeafSystem
+    callback called from C++: pybind11 can take it there for a failed argument conversion and
+    raise a TypeError instead (seen once in tests/test_atomic.py as a TypeError from
+    SetFromVector), which is no longer an interruption.
 
     Only in the main thread (Python runs handlers there only), for a signal whose handler is
     still the default one (an ignored SIGHUP, as under nohup, stays ignored; a caller's own
@@ -365,15 +384,27 @@ def _signals_interrupt():
         return
 
     def handler(signum, frame):
+        if stop.signum != signum:
+            stop.signum = stop.signum or signum
+            return
+        if signum == signal.SIGINT:
+            raise KeyboardInterrupt
         raise Terminated(signum)
 
-    previous = {sig: signal.signal(sig, handler) for sig in STOP_SIGNALS
-                if signal.getsignal(sig) is signal.SIG_DFL}
+    defaults = {sig: signal.SIG_DFL for sig in STOP_SIGNALS}
+    defaults[signal.SIGINT] = signal.default_int_handler
+    previous = {sig: signal.signal(sig, handler) for sig, default in defaults.items()
+                if signal.getsignal(sig) is default}
     try:
         yield
     finally:
         for sig, old in previous.items():
             signal.signal(sig, old)
+
+
+def _interrupted_by(signum: int | None) -> str:
+    return "by the user" if signum in (None, signal.SIGINT) else \
+        f"by {signal.Signals(signum).name}"
 
 
 def simulate(scenario: Scenario, meshcat=None, progress: bool | None = None,
@@ -409,12 +440,14 @@ def simulate(scenario: Scenario, meshcat=None, progress: bool | None = None,
     simulator.Initialize()
     t0 = time.perf_counter()
     try:
-        with _signals_interrupt():
+        with _signals_interrupt(monitor.stop):
             advance_to(simulator, pd, s.simulation.duration)
+            if monitor.stop.signum is not None:  # the monitor ended the run on the signal
+                raise KeyboardInterrupt
     except KeyboardInterrupt as e:
-        by = f"by {e}" if isinstance(e, Terminated) else "by the user"
+        signum = e.signum if isinstance(e, Terminated) else monitor.stop.signum
         monitor.status, monitor.status_time = "interrupted", context.get_time()
-        monitor.message = f"interrupted {by} at t = {context.get_time():.4f} s"
+        monitor.message = f"interrupted {_interrupted_by(signum)} at t = {context.get_time():.4f} s"
     except RuntimeError as e:
         if monitor.status == "ok":
             monitor.status, monitor.status_time = "diverged", context.get_time()

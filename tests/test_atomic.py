@@ -145,7 +145,8 @@ def _run_until_started(tmp_path, duration: str):
     return p, out
 
 
-@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP], ids=["SIGTERM", "SIGHUP"])
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP, signal.SIGINT],
+                         ids=["SIGTERM", "SIGHUP", "SIGINT"])
 def test_a_signal_ends_a_run_as_ctrl_c_does(tmp_path, sig):
     duration = 60.0  # far more than the test waits: the signal lands mid-run
     p, out = _run_until_started(tmp_path, str(duration))
@@ -153,7 +154,8 @@ def test_a_signal_ends_a_run_as_ctrl_c_does(tmp_path, sig):
     p.send_signal(sig)
     stdout, stderr = p.communicate(timeout=120)
     assert p.returncode == 3, stderr
-    assert f"interrupted by {signal.Signals(sig).name}" in stderr
+    by = "the user" if sig == signal.SIGINT else signal.Signals(sig).name
+    assert f"interrupted by {by}" in stderr
     summary = metrics.load_summary(out)
     result = Result.load(out)
     assert summary["status"] == result.status == "interrupted"
