@@ -1,8 +1,11 @@
 """Benchmark: every preset case on a backend, one line each with the real-time factor and the
 equilibrium residuals of Section 4 at the end of the run.
 
-Usage: python tools/bench.py [--backend hydroelastic|rolling] [--duration 5] [--time-step DT]
-                             [--resolution-hint H] [--schemes auto,fast]
+Usage: python tools/bench.py [--backend hydroelastic|rolling|prototype] [--duration 5]
+                             [--time-step DT] [--resolution-hint H] [--schemes auto,fast]
+
+On the prototype the cases are Section 7's cube and sphere at γ_s = 0°, 45°, 90°, at the
+1 kHz loop with the plant's 1 ms step (--time-step is not applied there).
 
 For the rolling backend it first prints the cost of one derivative evaluation and its split
 (plant / controller / Lyapunov monitor / framework), measured on the first case, for each
@@ -33,7 +36,7 @@ CASES = [
     ("paper-disk", 45.0, False),
 ]
 #: The case length of the runs-per-core-hour line, per backend (s simulated).
-CORE_HOUR_CASE = {"rolling": 20.0, "hydroelastic": 5.0}
+CORE_HOUR_CASE = {"rolling": 20.0, "hydroelastic": 5.0, "prototype": 10.0}
 
 
 @contextmanager
@@ -110,6 +113,26 @@ def derivative_cost(s, duration: float = 1.0, scheme: str = "auto") -> None:
           f"{'compiled (numba)' if JIT else 'pure Python (numba missing)'}", flush=True)
 
 
+def _cases(a):
+    """[(case name, scheme -> Scenario)]: the Section 6 presets on a planar backend; on the
+    prototype, Section 7's cube and sphere at γ_s = 0°, 45°, 90° (drake_pinch.reproduce7's
+    cases: the 1 kHz loop on quantised encoders, gravity on)."""
+    if a.backend == "prototype":
+        from drake_pinch.reproduce7 import GAMMAS, OBJECTS, case_scenario
+
+        def proto(obj, g):
+            def make(scheme):
+                s = case_scenario(obj, g, duration=a.duration)
+                return scenario_variant(s, {"tips.resolution_hint": a.resolution_hint}) \
+                    if a.resolution_hint else s
+            return make
+
+        return [(f"proto-{o} gamma={g:g}", proto(o, g)) for o in OBJECTS for g in GAMMAS]
+    return [(f"{preset} " + ("90->0 transition" if transition else f"gamma={gamma:g}"),
+             lambda scheme, p=preset, g=gamma, tr=transition: _case_scenario(a, p, g, tr, scheme))
+            for preset, gamma, transition in CASES]
+
+
 def _case_scenario(a, preset, gamma, transition, scheme):
     changes = {"controller.gamma": PAPER_TRANSITION} if transition else {
         "controller.gamma.kind": "constant", "controller.gamma.gamma_deg": gamma}
@@ -146,11 +169,10 @@ def main():
           f"{'derivs':>7s}  {'par°':>8s} {'|fc-fd| N':>9s} {'(27)_1°':>8s} {'(27)_2°':>8s} "
           f"{'max|qd|':>8s} {'settle s':>8s} {'Δres':>8s}  status")
     totals = {sc: {"sim": 0.0, "wall": 0.0, "cpu": 0.0, "derivs": 0} for sc in schemes}
-    for preset, gamma, transition in CASES:
-        name = f"{preset} " + ("90->0 transition" if transition else f"gamma={gamma:g}")
+    for name, make in _cases(a):
         first = None
         for scheme in schemes:
-            s = _case_scenario(a, preset, gamma, transition, scheme)
+            s = make(scheme)
             stats = {}
             c0 = time.process_time()
             r = simulate(s, stats=stats)
