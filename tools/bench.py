@@ -184,10 +184,13 @@ def main():
             dres = max(abs(x - y) for x, y in zip(res, first, strict=True))
             fc = max(abs(res[1]), abs(res[2]))
             settle = sm["settling_time"]
+            # a discrete plant takes no derivatives; one scheme has nothing to compare with
+            derivs = f"{stats['derivatives']:7d}" if stats["derivatives"] else f"{'-':>7s}"
+            dres_s = f"{dres:8.1e}" if scheme not in (None, schemes[0]) else f"{'-':>8s}"
             print(f"{name:34s} {scheme or '-':>6s} {sm['real_time_factor']:6.2f} "
-                  f"{sm['wall_time_s']:7.1f} {cpu:6.1f} {stats['derivatives']:7d}  "
+                  f"{sm['wall_time_s']:7.1f} {cpu:6.1f} {derivs}  "
                   f"{res[0]:+8.3f} {fc:9.2e} {res[3]:+8.3f} {res[4]:+8.3f} {res[-1]:8.1e} "
-                  f"{settle if settle is not None else float('nan'):8.2f} {dres:8.1e}  "
+                  f"{settle if settle is not None else float('nan'):8.2f} {dres_s}  "
                   f"{sm['status']}{'' if sm['equilibrium_ok'] else ' (report: FAIL)'}",
                   flush=True)
             tot = totals[scheme]
