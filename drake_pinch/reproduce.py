@@ -29,7 +29,8 @@ GAMMAS = (0.0, 45.0, 90.0)
 # the cap: the disk in ~1 s (stops at ~2.4 s), parallel 11-20 s (stops at 21-37 s), half-disk
 # 15-21 s (28-41 s), the transitions (γ_s from 2 s) 23-28 s (42-52 s) and the trapezoid, which
 # converges with τ ≈ 10 s, 43-64 s (70-109 s); 150 s leaves the slowest ~40 % margin (14 of
-# 14 settled; `reproduce --backend both --jobs 2`: 68 s wall on 2 loaded cores). The
+# 14 settled; `reproduce --backend both`, 2 workers, quiet 2-core machine: the 28 cases in
+# 91 s, 1 min 59 s with the figures, docs/results.md). The
 # hydroelastic tips settle within ~2 s; on them the disk at γ_s = 0° and 90° keeps rolling
 # along its equilibrium manifold (5.7e-4-1e-3 rad/s at 5 s: never settles), and the half-disk
 # at γ_s = 0° and its transition end 0.42° off eq. (27) (tolerance 0.3°: never reached).
