@@ -247,3 +247,23 @@ def test_dask_engine_without_the_extra_exits_2(tmp_path, capsys, monkeypatch):
     err = capsys.readouterr().err
     assert code == 2 and "pip install 'drake_pinch[cluster]'" in err, err
     assert not (tmp_path / "o").exists()
+
+
+def test_every_shipped_study_expands_to_valid_scenarios():
+    """Each `drake-pinch sweep --study NAME` spec loads with every generated scenario validated
+    (load_spec validates them all before anything runs), with the run counts its header
+    states; the region-of-attraction study runs the half-disk longer than the parallel object
+    (its far starts take up to ~4.4 s to meet every relation)."""
+    from drake_pinch.scenario import parse_scenario
+    from drake_pinch.sweep import study_names, study_spec
+
+    counts = {"roa": 416, "robustness": 64, "gains": 36, "sensing": 16}
+    assert set(study_names()) == set(counts)
+    for name, n in counts.items():
+        spec = study_spec(name)
+        assert len(spec.runs) == n, name
+    lengths = {}
+    for run in study_spec("roa").runs:
+        s = parse_scenario(run.scenario_yaml, force=True)
+        lengths.setdefault(s.object.shape, set()).add(s.simulation.duration)
+    assert lengths == {"parallel": {3.0}, "halfdisk": {8.0}}

@@ -40,12 +40,24 @@ def _table(head: list[str], rows: list[list]) -> list[str]:
 
 
 # ---------------------------------------------------------------------------------------------
+def _run_lengths(rows: list[dict]) -> str:
+    """The simulated length of the runs, per object where the objects differ ("parallel
+    3 s, halfdisk 8 s")."""
+    by = {}
+    for r in rows:
+        by.setdefault(r["object.shape"], set()).add(r["sim_time_s"] or 0)
+    lengths = {shape: max(v) for shape, v in by.items()}
+    if len(set(lengths.values())) == 1:
+        return f"{_fmt(next(iter(lengths.values())), 'g')} s"
+    return ", ".join(f"{shape} {_fmt(v, 'g')} s" for shape, v in lengths.items())
+
+
 def roa(out: Path, rows: list[dict]) -> list[Path]:
     paths, md = [], ["# Region of attraction", "",
                      "Starts: contact height difference h1 − h2 (h1 = −h2) × initial relative "
                      "orientation φ2(0) − φ1(0) (φ1(0) = −(φ2(0) − φ1(0))/2), γ_s = 0, "
                      "hydroelastic backend, "
-                     f"{_fmt(max(r['sim_time_s'] or 0 for r in rows), 'g')} s per run. Colour: "
+                     f"{_run_lengths(rows)} per run. Colour: "
                      "time to a static grasp (joints and object at rest, f_c = f_d). "
                      "The star is the paper's start (8 mm, 95°).", ""]
     summary = []
@@ -99,8 +111,8 @@ def roa(out: Path, rows: list[dict]) -> list[Path]:
             ax.text(0.98, 0.98, "no boundary in this range:\nno reachable start loses the "
                     "grasp", transform=ax.transAxes, ha="right", va="top", fontsize=8,
                     bbox={"fc": "white", "ec": "0.5"})
-        ax.set_title(f"{shape}: of {n_start} reachable starts, {n_conv} static, "
-                     f"{n_moving} still moving, {n_lost} lost")
+        ax.set_title(f"{shape} ({_run_lengths(sub)} runs): of {n_start} reachable starts, "
+                     f"{n_conv} static, {n_moving} still moving, {n_lost} lost", fontsize=10)
         paths.append(_save(fig, out / f"roa_{shape}.png"))
         strict = [r for r in sub if r["settling_time_s"] is not None]
         times = T[np.isfinite(T)]

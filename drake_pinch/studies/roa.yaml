@@ -4,15 +4,16 @@
 # contact height difference h1 - h2 (zipped: h1 = -h2) and the initial relative orientation
 # phi2(0) - phi1(0) (zipped with phi1(0) = -(phi2(0) - phi1(0))/2, the paper's symmetric split),
 # on the parallel object and the half-disk, with gamma_s = 0. 2 x 13 x 16 = 416 hydroelastic
-# runs of 3 s: the parallel object rests after ~1 s from the paper's start. The object is the
-# last axis, so that a sweep cut short holds both objects at the same starts.
+# runs: 3 s on the parallel object (it rests after ~1 s from the paper's start), 8 s on the
+# half-disk (from far starts it took up to 3.7 s to rest and 4.4 s to meet every relation; at
+# 3 s 63 of its 148 reachable starts were still moving). The object is the last axis, so that a
+# sweep cut short holds both objects at the same starts.
 name: roa
 study: roa
 description: "region of attraction: contact height difference x initial relative orientation"
 base: paper-parallel
 set:
   simulation.backend: hydroelastic
-  simulation.duration: 3.0
   controller.gamma.gamma_deg: 0.0
 axes:
   - zip:
@@ -21,4 +22,6 @@ axes:
   - zip:
       - {path: initial.relative_orientation_deg, linspace: {start: 25.0, stop: 175.0, num: 16}}
       - {path: initial.phi1_deg, linspace: {start: -12.5, stop: -87.5, num: 16}}
-  - {path: object.shape, values: [parallel, halfdisk]}
+  - zip:
+      - {path: object.shape, values: [parallel, halfdisk]}
+      - {path: simulation.duration, values: [3.0, 8.0]}
