@@ -142,7 +142,15 @@ def _apply_overrides(s, args):
         changes["simulation.plant.time_step"] = args.time_step
     if args.no_progress:
         changes["simulation.progress"] = False
-    return scenario_variant(s, changes, force=getattr(args, "force", False))
+    out = scenario_variant(s, changes, force=getattr(args, "force", False))
+    if out.simulation.backend == "prototype" and (args.gamma_deg is not None or args.transition):
+        # Section 7's start moves with gamma_s(0), as in reproduce --section 7's cases
+        from .gamma import gamma_at
+        from .reproduce7 import start_changes
+
+        g0 = math.degrees(gamma_at(out.controller.gamma, 0.0))
+        out = scenario_variant(out, start_changes(s, g0), force=getattr(args, "force", False))
+    return out
 
 
 def _stop_signals_interrupt() -> None:
@@ -198,7 +206,7 @@ def cmd_run(args) -> int:
     except ScenarioError as e:
         return _fail(str(e))
     summary = metrics.save(result, out)
-    png = quicklook(result, out / "quicklook.png")
+    png = quicklook(result, out / "quicklook.png", summary)
     print(metrics.format_report(summary))
     print(printable(f"wrote {out / 'result.npz'}, {out / 'summary.json'}, {png}"))
     if args.html:
@@ -270,7 +278,7 @@ def cmd_reproduce(args) -> int:
         if args.section == 7:  # Section 7's 3-D hand (drake_pinch.reproduce7)
             from .reproduce7 import reproduce_section7
 
-            statuses = reproduce_section7(out, jobs)
+            statuses = reproduce_section7(out, jobs, only=args.only)
         else:
             statuses = reproduce(out, backends, jobs, html=args.html, only=args.only)
     except ValueError as e:
@@ -395,12 +403,13 @@ def build_parser() -> argparse.ArgumentParser:
                     help="parallel processes, >= 1 (default: all cores)")
     rp.add_argument("--only", nargs="+", metavar="CASE",
                     help="only these cases, by whole name: shape-gamma<deg>-backend or "
-                         f"shape-transition-backend (e.g. halfdisk-gamma0-{BACKENDS[-1]})")
+                         f"shape-transition-backend (e.g. halfdisk-gamma0-{BACKENDS[-1]}); "
+                         "with --section 7 the names of its summary.md (e.g. cube-0, "
+                         "sphere-45to90, cube-0-joint1_at_joint)")
     rp.add_argument("--html", action="store_true", help="also write a Meshcat recording per case")
     rp.add_argument("--section", type=int, choices=(6, 7), default=6,
                     help="6: the simulations (Figs. 2-16, default); 7: the experiments' hand "
-                         "in 3-D (Figs. 19-26 and the ablation; --backend, --only, --html "
-                         "unused)")
+                         "in 3-D (Figs. 19-26 and the ablation; --backend, --html unused)")
     rp.set_defaults(func=cmd_reproduce)
 
     sw = sub.add_parser("sweep", parents=[common],

@@ -1,6 +1,7 @@
 """The 3-D hand's hold metrics: how far the object dropped and how far each tip slipped once
 the grasp settled (``final.object_drop`` and ``final.tip_slip`` of summary.json, from the
-prototype's 3-D logs in Result.extras; None on the planar plants, which have no such logs)."""
+prototype's 3-D logs in Result.extras, which result.npz keeps; None on the planar plants, which
+have no such logs)."""
 
 from __future__ import annotations
 
@@ -9,46 +10,65 @@ import numpy as np
 from .kinematics import finger_models
 from .result import Result
 
-SETTLED_SPEED = 0.02  # rad/s: the joints count as settled once their mean speed stays below
-SPEED_WINDOW = 0.1  # s: the speeds are averaged over this window (module docstring)
+
+def rest_series(result: Result) -> np.ndarray:
+    """(N,) the equilibrium report's rest statistic at each sample (drake_pinch.settle.rest_speed
+    over the scenario's rest_window: on the prototype the largest |mean| of the true joint
+    speeds over the trailing 0.1 s)."""
+    from .settle import rest_speed, rest_window
+
+    x = result.finger_state
+    return rest_speed(result.t, x[:, :6], x[:, 6:12], rest_window(result.scenario))
 
 
-def mean_joint_speeds(result: Result, window: float = SPEED_WINDOW) -> np.ndarray:
-    """(N, 6) true joint velocities (the logged finger_state, not the estimate) averaged over
-    the trailing `window` (s). With 0.0167° encoders and velocities differenced from them, the
-    applied damping jitters by one count per sample and the true speeds by 0.003-0.02 rad/s RMS
-    about their mean; the mean is the joints' net motion, the quantity "the joints are at rest"
-    is about (on the prototype under gravity: a slow drift along the equilibrium manifold,
-    docs/section7.md)."""
-    qd = result.finger_state[:, 6:12]
-    dt = float(np.median(np.diff(result.t))) if len(result.t) > 1 else 1.0
-    n = max(1, int(round(window / dt)))
-    c = np.cumsum(np.vstack([np.zeros((1, 6)), qd]), axis=0)
-    out = np.empty_like(qd)
-    for k in range(len(qd)):
-        a = max(0, k + 1 - n)
-        out[k] = (c[k + 1] - c[a]) / (k + 1 - a)
-    return out
+def settled_index(result: Result) -> int:
+    """First sample after which the joints stay at rest by the report's rule (rest_series within
+    the backend's speed tolerance for good); the start of the last fifth of the run if they
+    never do. The drop and slip are measured from here."""
+    from .backends import backend_class
 
-
-def settled_index(result: Result, speed: float = SETTLED_SPEED) -> int:
-    """First sample after which every mean joint speed stays below `speed` (the start of the
-    last fifth of the run if they never do)."""
-    qd = np.max(np.abs(mean_joint_speeds(result)), axis=1)
-    bad = np.nonzero(qd >= speed)[0]
+    tol = backend_class(result.backend).tolerances["speed"]
+    bad = np.nonzero(~(rest_series(result) <= tol))[0]
     k = 0 if len(bad) == 0 else bad[-1] + 1
     if k >= len(result.t):
         k = int(0.8 * len(result.t))
     return int(k)
 
 
+CONE_KEYS = ("normal_force_3d", "tangential_force_3d", "tangential_force_out_of_plane",
+             "cone_margin", "slipping", "max_cone_margin_after_0.1s")
+
+
+def cone_extras(result: Result) -> dict:
+    """The 3-D friction cone per tip at the end, for summary.json's final (from the prototype's
+    contact_cone log, drake_pinch.backends.prototype.CONE_FIELDS): ``normal_force_3d`` f_n (N),
+    ``tangential_force_3d`` |f_t| (N: the whole tangential force, the friction that carries the
+    object's weight included; ``tangential_force`` is its in-plane part),
+    ``tangential_force_out_of_plane`` f_t along {P}'s normal (N), ``cone_margin``
+    |f_t| / (mu f_n), ``slipping`` (margin >= prototype.SLIP_MARGIN) and the largest margin
+    after 0.1 s. None without the log (a planar backend)."""
+    cone = result.extras.get("contact_cone")
+    if cone is None or len(result.t) < 2:
+        return dict.fromkeys(CONE_KEYS)
+    last = cone[-1].reshape(2, -1)
+    late = cone[result.t >= result.t[0] + 0.1].reshape(-1, 2, last.shape[1])
+    with np.errstate(invalid="ignore"):
+        peak = [float(np.nanmax(late[:, i, 3])) if np.any(np.isfinite(late[:, i, 3]))
+                else None for i in range(2)]
+    return {"normal_force_3d": last[:, 0].tolist(), "tangential_force_3d": last[:, 1].tolist(),
+            "tangential_force_out_of_plane": last[:, 2].tolist(),
+            "cone_margin": last[:, 3].tolist(),
+            "slipping": [None if not np.isfinite(v) else bool(v) for v in last[:, 4]],
+            "max_cone_margin_after_0.1s": peak}
+
+
 def final_extras(result: Result) -> dict:
-    """``final.object_drop`` (m) and ``final.tip_slip`` (m, per tip) for summary.json; None for
-    a run without the 3-D logs (a planar backend, or a Result loaded from disk: extras are not
-    saved)."""
+    """``final.object_drop`` (m), ``final.tip_slip`` (m, per tip) and the friction cone
+    (cone_extras) for summary.json; None for a run without the 3-D logs (a planar backend)."""
+    cone = cone_extras(result)
     if "object_pose_3d" not in result.extras or len(result.t) < 2:
-        return {"object_drop": None, "tip_slip": None}
-    return {"object_drop": object_drop(result), "tip_slip": tip_slip(result)}
+        return {"object_drop": None, "tip_slip": None, **cone}
+    return {"object_drop": object_drop(result), "tip_slip": tip_slip(result), **cone}
 
 
 def gravity_direction(result: Result) -> np.ndarray:

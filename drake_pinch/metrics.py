@@ -28,7 +28,18 @@ from .backends import CONTACT_SIZE, backend_class
 from .hold import final_extras
 from .kinematics import finger_models
 from .result import RESULT_FILE, Result, ResultFileError, file_sha256, write_atomic
-from .settle import SETTLED, angle_limit_rad, gamma_change, judge, pose_of
+from .settle import (
+    REST_PREFIX,
+    SETTLED,
+    angle_limit_rad,
+    drift,
+    gamma_change,
+    judge,
+    pose_of,
+    rest_name,
+    rest_speed,
+    rest_window,
+)
 
 
 def wrap(a):
@@ -170,7 +181,8 @@ def relations(result: Result, ser: Series | None = None) -> list[Relation]:
                 f"dx_{i + 1}^2 = f_d cos(phi_f{i + 1}) / k (24)",
                 ser.dx[:, i] ** 2 - f_d * np.cos(ser.phi_f[:, i]) / s.tips.stiffness,
                 tol["dx2"], "m^2"))
-    out.append(Relation("joints at rest: max |qdot|", np.max(np.abs(ser.qdot), axis=1),
+    w = rest_window(s)  # drake_pinch.settle: the one rest statistic
+    out.append(Relation(rest_name(w), rest_speed(ser.t, result.finger_state[:, :6], ser.qdot, w),
                         tol["speed"], "rad/s"))
     return out
 
@@ -219,8 +231,12 @@ def settle_verdict(result: Result, ser: Series | None = None,
               cfg.hold, cfg.horizon, angle_limit_rad(tolerances(result)),
               gamma_change(result.scenario, float(t[-1])))
     if t[-1] - t_s < cfg.hold * (1 - 1e-9):
-        return None, (f"every relation within tolerance only since t = {t_s:.3f} s, less "
-                      f"than the {cfg.hold:g} s hold window")
+        why = (f"every relation within tolerance only since t = {t_s:.3f} s, less than the "
+               f"{cfg.hold:g} s hold window")
+        moving = drift(t[window], pose_of(result.finger_state[window],
+                                          result.object_state[window]),
+                       cfg.horizon, angle_limit_rad(tolerances(result)))
+        return None, f"{why}; and {moving}" if moving else why
     return (t_s, "") if v.settled else (None, v.reason)
 
 
@@ -241,6 +257,8 @@ class Settler:
         self.names: list[str] = []
         self.tol = None
         self.settled_at = None
+        self.rest_window = rest_window(scenario)
+        self._rest: list[tuple[float, np.ndarray, np.ndarray]] = []  # (t, q, qdot) of the window
 
     @classmethod
     def for_run(cls, pd, scenario):
@@ -265,6 +283,14 @@ class Settler:
         sample = self._sample(root_context)
         rels = relations(sample)
         r = np.array([rel.residual[0] for rel in rels])
+        if self.rest_window > 0:  # the rest statistic over the samples of its window
+            x = sample.finger_state[0]
+            self._rest.append((t, x[:6], x[6:12]))
+            while len(self._rest) > 2 and t - self._rest[1][0] >= self.rest_window:
+                del self._rest[0]
+            k = next(i for i, rel in enumerate(rels) if rel.name.startswith(REST_PREFIX))
+            tt, qq, vv = (np.array(c) for c in zip(*self._rest))
+            r[k] = rest_speed(tt, qq, vv, self.rest_window)[-1]
         if self.tol is None:
             self.tol = np.array([rel.tolerance for rel in rels])
             self.names = [rel.name for rel in rels]
@@ -487,6 +513,32 @@ VERDICTS = {  # summary["verdict"] -> what it means (the last line of every repo
 }
 
 
+def verdict_reasons(summary: dict) -> str:
+    """Why the verdict is what it is, in one line: the failing relations with their residuals
+    and tolerances (not_reached), what creeps or drifts (not_settled), the status (stopped), or
+    since when it holds (reached). The report, reproduce's summary.md and the quick-look title
+    all say this."""
+    v = summary.get("verdict")
+    if v == "stopped":
+        at = summary.get("status_time")
+        when = f" at t = {at:.3f} s" if at is not None else ""
+        msg = summary.get("status_message") or ""
+        return f"{summary['status']}{when}" + (f" ({msg})" if msg else "")
+    if v == "not_reached":
+        bad = [(k, e) for k, e in summary["equilibrium"].items() if not e["ok"]]
+        def res(e):
+            return "n/a" if e["residual"] is None else format(e["residual"], "+.3g")
+
+        return "; ".join(f"{k} fails: residual {res(e)} {e['unit']}, tolerance "
+                         f"{e['tolerance']:g}" for k, e in bad)
+    if v == "not_settled":
+        return summary.get("not_settled_because") or "not settled"
+    if v == "reached":
+        return (f"every relation within tolerance since t = {summary['settling_time']:.3f} s, "
+                "nothing creeping")
+    return "this summary has no verdict: recompute it from result.npz"
+
+
 def verdict_line(summary: dict) -> str:
     """The report's last line: the verdict in words, so that a script (grep '^verdict:') and a
     reader can tell; `drake-pinch run --check` exits 4 unless the verdict is 'reached'."""
@@ -498,13 +550,12 @@ def verdict_line(summary: dict) -> str:
         return f"verdict: the run stopped early: {summary['status']}{when}" + \
             (f" ({msg})" if msg else "")
     if v == "not_reached":
-        bad = [k for k, e in summary["equilibrium"].items() if not e["ok"]]
-        return f"verdict: NOT reached: {'; '.join(bad)} fail"
+        return f"verdict: NOT reached: {verdict_reasons(summary)}"
     if v == "not_settled":
         return ("verdict: NOT settled: every relation within tolerance at the last sample, but "
-                f"{summary.get('not_settled_because') or 'not settled'}")
+                f"{verdict_reasons(summary)}")
     if v != "reached":  # a summary.json from before verdicts
         return "verdict: unknown (this summary has none: recompute it from result.npz)"
     stop = " (stopped once settled)" if summary.get("stopped_settled") else ""
-    return ("verdict: the equilibrium of Section 4 is reached (every relation within "
-            f"tolerance since t = {summary['settling_time']:.3f} s, nothing creeping){stop}")
+    return (f"verdict: the equilibrium of Section 4 is reached ({verdict_reasons(summary)})"
+            f"{stop}")

@@ -14,21 +14,27 @@ from __future__ import annotations
 import numpy as np
 
 from . import metrics
-from .hold import (
-    SPEED_WINDOW,
-    mean_joint_speeds,
-    object_drop,
-    settled_index,
-    tip_slip,
-)
+from .hold import object_drop, rest_series, settled_index, tip_slip
 from .result import Result
+from .settle import REST_WINDOW, rest_window
 
 
-def hold_report(result: Result) -> dict:
-    """What the issue's acceptance asks of a held grasp, per case (SI units, degrees in *_deg)."""
+def object_drift_speed(result: Result, window: float = 1.0) -> float | None:
+    """Mean speed (m/s) of the object's COM in 3-D over the last `window` s: the slide of the
+    grasp along its equilibrium manifold (None without the 3-D logs)."""
+    if "object_pose_3d" not in result.extras or len(result.t) < 2:
+        return None
+    t, p = result.t, result.extras["object_pose_3d"][:, :3]
+    k = int(np.searchsorted(t, t[-1] - window))
+    return float(np.linalg.norm(p[-1] - p[k]) / (t[-1] - t[k])) if t[-1] > t[k] else None
+
+
+def hold_report(result: Result, summary: dict | None = None) -> dict:
+    """What a held grasp is judged on, per case (SI units, degrees in *_deg); `summary` is
+    metrics.summarize(result) when the caller has it."""
     k0 = settled_index(result)
     qd = result.finger_state[:, 6:12]
-    f = metrics.summarize(result).get("final", {})
+    f = (summary or metrics.summarize(result)).get("final", {})
     rel, g = f.get("relative_orientation_deg"), f.get("gamma_s_deg")
     beta = f.get("beta_deg") or [None, None]
     live = result.contacts[:, [0, 7]]
@@ -38,9 +44,11 @@ def hold_report(result: Result) -> dict:
         "object_drop": object_drop(result, k0),
         "tip_slip": tip_slip(result, k0),
         "min_normal_force_after_0.1s": float(np.min(live[result.t >= 0.1])),
-        "end_mean_joint_speed": float(np.max(np.abs(mean_joint_speeds(result)[-1]))),
-        "end_joint_speed_rms": float(np.sqrt(np.mean(qd[result.t >= result.t[-1] - SPEED_WINDOW]
-                                                     ** 2))),
+        # the report's rest statistic at the end (drake_pinch.settle.rest_speed)
+        "end_mean_joint_speed": float(rest_series(result)[-1]),
+        "end_joint_speed_rms": float(np.sqrt(np.mean(
+            qd[result.t >= result.t[-1] - (rest_window(result.scenario) or REST_WINDOW)] ** 2))),
+        "object_drift_speed": object_drift_speed(result),
         "orientation_error_deg": None if rel is None else rel - g,
         "residual_27_deg": [None if rel is None or b is None else rel - g - b for b in beta],
         "held_joints_deg": np.degrees(result.extras["held_joints"][-1, :2]).tolist()
@@ -56,31 +64,50 @@ def hold_report(result: Result) -> dict:
 OBJECTS = {"cube": "proto-cube", "sphere": "proto-sphere"}
 GAMMAS = (0.0, 45.0, 90.0)
 TRANSITIONS = {"cube-90to0": ("cube", 90.0, 0.0), "sphere-45to90": ("sphere", 45.0, 90.0)}
-# The ablation: what is switched off. "full" is the presets as they are.
-VARIANTS = ("full", "no_gravity", "ideal_loop", "no_gravity_ideal_loop")
+# The ablation: what is switched off or read otherwise. "full" is the presets as they are
+# (joint 1's printed PD gains read at the motor shaft, x 5.4^2 at the joint); "joint1_at_joint"
+# reads the same printed gains at the joint (docs/section7.md, joint 1's gains).
+VARIANTS = ("full", "no_gravity", "ideal_loop", "no_gravity_ideal_loop", "joint1_at_joint")
+
+
+def start_changes(scenario, gamma0_deg: float) -> dict:
+    """The start of the Section 7 hand for γ_s(0) = gamma0_deg, as scenario_variant changes:
+    the scenario's own start moved with γ_s(0): φ2(0) - φ1(0) keeps its offset from the
+    scenario's γ_s(0) (+10° in both presets: the paper's "initial non-stable position") and
+    φ1(0) moves by half the change, so the presets' symmetric split φ1 = -(φ2 - φ1)/2 stays.
+    The one place both `drake-pinch run proto-* --gamma-deg G` (cli) and reproduce's cases
+    (case_scenario) take the start from: run's case for G is reproduce's."""
+    from .gamma import gamma_at
+
+    shift = gamma0_deg - float(np.degrees(gamma_at(scenario.controller.gamma, 0.0)))
+    return {"initial.relative_orientation_deg": scenario.initial.relative_orientation_deg + shift,
+            "initial.phi1_deg": scenario.initial.phi1_deg - shift / 2}
 
 
 def case_scenario(obj: str, gamma_from: float, gamma_to: float | None = None,
                   variant: str = "full", duration: float = 10.0):
     """The Scenario of one case: a constant γ_s (gamma_to None) or the transition
     gamma_from → gamma_to at t0 = 2 s with rate 10/s (the paper's Section 6 shape, used for
-    Figs. 24-26); the start 10° from γ_s(0)."""
-    from .scenario import load_scenario, validate
+    Figs. 24-26); the start is start_changes' for γ_s(0) (10° from it). Variants: VARIANTS."""
+    from .scenario import load_scenario, scenario_variant, validate
 
+    if variant not in VARIANTS:
+        raise ValueError(f"unknown Section 7 variant '{variant}'; variants: {', '.join(VARIANTS)}")
     s = load_scenario(OBJECTS[obj])
+    s = scenario_variant(s, start_changes(s, gamma_from), force=True)
     g = s.controller.gamma
     if gamma_to is None:
         g.kind, g.gamma_deg = "constant", gamma_from
     else:
         g.kind, g.from_deg, g.to_deg, g.t0, g.rate = "transition", gamma_from, gamma_to, 2.0, 10.0
-    s.initial.relative_orientation_deg = gamma_from + 10.0
-    s.initial.phi1_deg = -(gamma_from + 10.0) / 2
     if variant in ("no_gravity", "no_gravity_ideal_loop"):
         s.hand.gravity = False
     if variant in ("ideal_loop", "no_gravity_ideal_loop"):
         d = s.digital
         d.sample_period, d.encoder_resolution_deg, d.velocity_estimate = 0.0, 0.0, False
         d.torque_limit, d.noise_deg = 0.0, 0.0
+    if variant == "joint1_at_joint":
+        s.hand.joint1_gains_at_motor = False
     s.simulation.duration, s.simulation.progress = duration, False
     suffix = "" if variant == "full" else f"-{variant}"
     name = f"{obj}-{gamma_from:g}" if gamma_to is None else f"{obj}-{gamma_from:g}to{gamma_to:g}"
@@ -117,23 +144,32 @@ def run_cases(scenarios, jobs: int = 1, out=None) -> list:
 
 
 def case_row(r) -> dict:
-    """One summary row: the issue's per-case fields."""
-    h = hold_report(r)
+    """One summary row: the case's numbers and its verdict by the report's rule
+    (metrics.summarize: the same verdict, reasons and tolerances as `drake-pinch run`)."""
     sm = metrics.summarize(r)
+    h = hold_report(r, sm)
     f = sm["final"]
     lim = r.scenario.digital.torque_limit
     beta = f["beta_deg"]
+    held = h["held_joints_deg"]
+    drift = h["object_drift_speed"]
+    margin = f.get("cone_margin") or [None, None]
     return {
         "case": r.scenario.name, "status": r.status,
+        "verdict": sm["verdict"], "why": metrics.verdict_reasons(sm),
         "gamma_s_deg": f["gamma_s_deg"],
         "final_rel_minus_gamma_deg": h["orientation_error_deg"],
         "beta1_deg": beta[0], "beta2_deg": beta[1],
         "residual27_1_deg": h["residual_27_deg"][0], "residual27_2_deg": h["residual_27_deg"][1],
         "parallelism_deg": f["parallelism_deg"],
         "f_c1": f["contact_force"][0], "f_c2": f["contact_force"][1],
+        "cone_margin1": margin[0], "cone_margin2": margin[1],
         "object_drop_mm": 1e3 * h["object_drop"],
         "tip_slip1_mm": 1e3 * h["tip_slip"][0], "tip_slip2_mm": 1e3 * h["tip_slip"][1],
-        "settling_time": h["settled_time"],
+        "joint1_sag_deg": None if held is None else max(held, key=abs),
+        "object_drift_mm_s": None if drift is None else 1e3 * drift,
+        "at_rest_since": h["settled_time"],
+        "settling_time": sm["settling_time"],
         "end_mean_joint_speed": h["end_mean_joint_speed"],
         "end_joint_speed_rms": h["end_joint_speed_rms"],
         "max_torque_over_limit": h["max_torque"] / lim if lim > 0 else None,
@@ -146,7 +182,18 @@ def _fmt(v) -> str:
         return "n/a"
     if isinstance(v, float):
         return f"{v:.4g}"
-    return str(v)
+    return str(v).replace("|", "\\|")  # a Markdown table cell
+
+
+SUMMARY_HEADER = (
+    "Angles in degrees, forces in N, drop and slip in mm (after the joints are at rest, "
+    "`at_rest_since`), joint 1's sag in degrees (the larger of the two fingers), the object's "
+    "drift in mm/s (its COM over the last 1 s), speeds in rad/s (`end_mean_joint_speed`: the "
+    "report's rest statistic at the end, the largest |mean| of the true joint speeds over the "
+    "last 0.1 s; RMS over the same window), `cone_margin`: |f_t| / (mu f_n) per tip at the end "
+    "(1: sliding). `verdict` and `why` are the report's (`drake-pinch run`, summary.json: "
+    "reached, not_settled, not_reached, stopped), `settling_time` its settling time. "
+    "Grasp-plane quantities (docs/section7.md).")
 
 
 def write_summary(rows: list[dict], out) -> None:
@@ -159,10 +206,7 @@ def write_summary(rows: list[dict], out) -> None:
         w = csv.DictWriter(fh, fieldnames=keys)
         w.writeheader()
         w.writerows(rows)
-    lines = ["# Section 7 in simulation (backend prototype)", "",
-             "Angles in degrees, forces in N, drop and slip in mm (after settling), speeds in "
-             "rad/s (mean over the last 0.1 s, and RMS). Grasp-plane quantities "
-             "(docs/section7.md).",
+    lines = ["# Section 7 in simulation (backend prototype)", "", SUMMARY_HEADER,
              "", "| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
     lines += ["| " + " | ".join(_fmt(r[k]) for k in keys) + " |" for r in rows]
     (out / "summary.md").write_text("\n".join(lines) + "\n")
@@ -179,18 +223,29 @@ def _rel_deg(r) -> np.ndarray:
     return np.degrees(x[:, 3:6].sum(1) - x[:, 0:3].sum(1))
 
 
-def figure_orientation(results: list, title: str):
+def figure_orientation(results: list, title: str, mark_beta: bool = False):
     """Figs. 19-20 (and 24/25 b): φ2 - φ1 (solid) against γ_s (dashed) over time, one panel per
-    case, with the initial (grey) and final (colour) configuration in the grasp plane."""
+    case, with the initial (grey) and final (colour) configuration in the grasp plane. With
+    mark_beta (Fig. 25) also γ_s + β_i of eq. (27), where φ2 - φ1 settles, and the final β_i."""
     from matplotlib.figure import Figure
 
     from .paper_figures import draw_configuration
 
-    fig = Figure(figsize=(4.2 * len(results), 6.4))
+    fig = Figure(figsize=(4.2 * max(len(results), 1.5), 6.4))
     for j, r in enumerate(results):
         ax = fig.add_subplot(2, len(results), j + 1)
         ax.plot(r.t, _rel_deg(r), "-", label=r"$\phi_2-\phi_1$")
         ax.plot(r.t, np.degrees(r.gamma), "--", label=r"$\gamma_s$")
+        if mark_beta:
+            ser = metrics.series(r)
+            live = np.all(ser.f > 0, axis=1)
+            for i, style in ((0, ":"), (1, "-.")):
+                ax.plot(r.t[live], np.degrees(r.gamma[live] + ser.beta[live, i]), style,
+                        lw=0.9, label=rf"$\gamma_s+\beta_{i + 1}$ (27)")
+            b = np.degrees(ser.beta[-1])
+            ax.annotate(f"end: β1 = {b[0]:+.2f}°, β2 = {b[1]:+.2f}°\n"
+                        f"φ2 − φ1 − γs = {_rel_deg(r)[-1] - np.degrees(r.gamma[-1]):+.2f}°",
+                        xy=(0.97, 0.5), xycoords="axes fraction", ha="right", fontsize=8)
         ax.set_xlabel("t (s)")
         ax.set_ylabel("deg")
         ax.set_title(r.scenario.name)
@@ -220,56 +275,106 @@ def figure_lines(r):
     return fig
 
 
+JOINT_LABELS = [f"finger {k // 3 + 1}, joint {k % 3 + 2}" for k in range(6)]
+VOLTAGE_LIMIT = 10.0  # V: the motor drivers' limit drawn in the paper's Fig. 23
+
+
+def _grid(fig, n: int, rows_per_case: int = 1):
+    """n cases on a grid of at most 3 columns (rows_per_case stacked panels per case): the
+    axes, [case][panel]."""
+    cols = min(3, max(n, 1))
+    rows = -(-n // cols)
+    return [[fig.add_subplot(rows * rows_per_case, cols,
+                             (j // cols * rows_per_case + p) * cols + j % cols + 1)
+             for p in range(rows_per_case)] for j in range(n)]
+
+
+def _legend(fig, ax, ncol: int = 6) -> None:
+    """One legend for the figure, below the panels, at a readable size."""
+    handles, labels = ax.get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=ncol, fontsize=9, frameon=False)
+
+
 def figure_joint_speeds(results: list, title: str):
-    """Figs. 22 and 26: the joint velocities (joints 2-4 of both fingers)."""
+    """Figs. 22 and 26: the true joint velocities (joints 2-4 of both fingers), one panel per
+    case on a grid of at most 3 columns (cube row, sphere row for Fig. 22), one legend."""
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(4.2 * len(results), 3.4))
-    for j, r in enumerate(results):
-        ax = fig.add_subplot(1, len(results), j + 1)
+    cols = min(3, max(len(results), 1))
+    rows = -(-len(results) // cols)
+    fig = Figure(figsize=(4.4 * cols, 3.0 * rows + 1.0))
+    axes = _grid(fig, len(results))
+    for (ax,), r in zip(axes, results):
         for k in range(6):
-            ax.plot(r.t, r.finger_state[:, 6 + k], lw=0.7,
-                    label=f"finger {k // 3 + 1} joint {k % 3 + 2}")
+            ax.plot(r.t, r.finger_state[:, 6 + k], lw=0.7, label=JOINT_LABELS[k])
         ax.set_title(r.scenario.name)
         ax.set_xlabel("t (s)")
         ax.set_ylabel("rad/s")
-        ax.set_ylim(-1, 1)
+        ax.set_ylim(-0.5, 0.5)
+        ax.grid(alpha=0.3)
     if results:
-        fig.axes[0].legend(fontsize=6)
-    fig.suptitle(title)
+        _legend(fig, axes[0][0])
+    fig.suptitle(title + " (true speeds; the start's transient is clipped at ±0.5 rad/s)")
+    fig.tight_layout(rect=(0, 0.06, 1, 1))
     return fig
 
 
 def figure_torques(results: list):
-    """Fig. 23: the controller's joint torques against the motor limit."""
+    """Fig. 23: the controller's joint torques against the motor limit and, where the result
+    has the motor model's voltages (Result.extras["motor_voltage"], V, one column per driven
+    joint), a panel of them against the 10 V limit below each case's torques."""
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(4.2 * len(results), 3.4))
-    for j, r in enumerate(results):
-        ax = fig.add_subplot(1, len(results), j + 1)
+    volts = any("motor_voltage" in r.extras for r in results)
+    per = 2 if volts else 1
+    cols = min(3, max(len(results), 1))
+    rows = -(-len(results) // cols)
+    fig = Figure(figsize=(4.4 * cols, 3.0 * rows * per + 1.0))
+    axes = _grid(fig, len(results), per)
+    for panels, r in zip(axes, results):
+        ax = panels[0]
         for k in range(6):
-            ax.plot(r.t, r.torque[:, k], lw=0.7)
+            ax.plot(r.t, r.torque[:, k], lw=0.7, label=JOINT_LABELS[k])
         lim = r.scenario.digital.torque_limit
         if lim > 0:
-            ax.axhline(lim, color="k", ls=":", label="limit")
+            ax.axhline(lim, color="k", ls=":", label="torque limit")
             ax.axhline(-lim, color="k", ls=":")
         ax.set_yscale("symlog", linthresh=0.01)
         ax.set_title(r.scenario.name)
         ax.set_xlabel("t (s)")
-        ax.set_ylabel("N m")
-    fig.suptitle("Control input: joint torques (the motor is not modelled electrically)")
+        ax.set_ylabel("torque (N m)")
+        ax.grid(alpha=0.3)
+        if volts:
+            av = panels[1]
+            v = r.extras.get("motor_voltage")
+            if v is None:
+                av.set_axis_off()
+                av.text(0.5, 0.5, "no motor model in this run", ha="center",
+                        transform=av.transAxes)
+                continue
+            v = np.atleast_2d(np.asarray(v, float).T).T
+            for k in range(v.shape[1]):
+                av.plot(r.t[: len(v)], v[:, k], lw=0.7,
+                        label=JOINT_LABELS[k] if v.shape[1] == 6 else f"motor {k + 1}")
+            av.axhline(VOLTAGE_LIMIT, color="r", ls=":", label=f"{VOLTAGE_LIMIT:g} V limit")
+            av.axhline(-VOLTAGE_LIMIT, color="r", ls=":")
+            av.set_xlabel("t (s)")
+            av.set_ylabel("motor voltage (V)")
+            av.grid(alpha=0.3)
+    if results:
+        _legend(fig, axes[0][0], ncol=7)
+    fig.suptitle("Fig. 23: control input, joint torques" +
+                 (" and motor voltages" if volts else
+                  " (no motor voltage: the motor is not modelled electrically in these runs)"))
+    fig.tight_layout(rect=(0, 0.06, 1, 1))
     return fig
 
 
-def reproduce_section7(out, jobs: int = 1, duration: float = 10.0, ablation: bool = True,
-                       ablation_cases=(("cube", 0.0), ("cube", 90.0), ("sphere", 90.0)),
-                       ablation_duration: float | None = None) -> dict:
-    """Runs the cases of Section 7 (and the ablation), writes Figs. 19-26 (PNG, PDF),
-    summary.md and summary.csv into `out`; returns {case: status}."""
-    from pathlib import Path
-
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+def case_scenarios(duration: float = 10.0, ablation: bool = True,
+                   ablation_cases=(("cube", 0.0), ("cube", 90.0), ("sphere", 90.0)),
+                   ablation_duration: float | None = None) -> list:
+    """Every case of reproduce --section 7, in its order: the holds, the transitions, the
+    ablation (each of VARIANTS[1:] on each of ablation_cases)."""
     main = [case_scenario(o, g, duration=duration) for o in OBJECTS for g in GAMMAS]
     trans = [case_scenario(o, a, b, duration=duration) for o, a, b in TRANSITIONS.values()]
     abl = []
@@ -277,21 +382,61 @@ def reproduce_section7(out, jobs: int = 1, duration: float = 10.0, ablation: boo
         for v in VARIANTS[1:]:
             abl += [case_scenario(o, g, variant=v, duration=ablation_duration or duration)
                     for o, g in ablation_cases]
-    results = run_cases(main + trans + abl, jobs, out)
+    return main + trans + abl
+
+
+def select_cases(scenarios: list, only=None) -> list:
+    """The scenarios named in `only` (whole case names, in the given order of the cases), or
+    all when `only` is empty; ValueError naming the unknown ones and the cases there are."""
+    if not only:
+        return scenarios
+    names = [s.name for s in scenarios]
+    unknown = [n for n in only if n not in names]
+    if unknown:
+        raise ValueError(f"--only: no Section 7 case {', '.join(repr(n) for n in unknown)}; "
+                         f"the cases: {', '.join(names)}")
+    return [s for s in scenarios if s.name in set(only)]
+
+
+def reproduce_section7(out, jobs: int = 1, duration: float = 10.0, ablation: bool = True,
+                       ablation_cases=(("cube", 0.0), ("cube", 90.0), ("sphere", 90.0)),
+                       ablation_duration: float | None = None, only=None) -> dict:
+    """Runs the cases of Section 7 (and the ablation), or those named in `only`, writes the
+    Figs. 19-26 whose cases ran (PNG, PDF), summary.md and summary.csv into `out`; returns
+    {case: status}."""
+    from pathlib import Path
+
+    out = Path(out)
+    scenarios = select_cases(case_scenarios(duration, ablation, ablation_cases,
+                                            ablation_duration), only)
+    out.mkdir(parents=True, exist_ok=True)
+    results = run_cases(scenarios, jobs, out)
     by = {r.scenario.name: r for r in results}
-    cube = [by[f"cube-{g:g}"] for g in GAMMAS]
-    sphere = [by[f"sphere-{g:g}"] for g in GAMMAS]
-    tr = [by["cube-90to0"], by["sphere-45to90"]]
-    _save(figure_orientation(cube, "Fig. 19: cube"), out, "fig19_cube")
-    _save(figure_orientation(sphere, "Fig. 20: sphere"), out, "fig20_sphere")
-    _save(figure_lines(by["sphere-90"]), out, "fig21_lines_sphere90")
-    _save(figure_joint_speeds(cube + sphere, "Fig. 22: joint velocities"), out,
-          "fig22_joint_speeds")
-    _save(figure_torques(cube + sphere), out, "fig23_torques")
-    _save(figure_orientation(tr[:1], "Fig. 24: cube 90° → 0°"), out, "fig24_cube_transition")
-    _save(figure_orientation(tr[1:], "Fig. 25: sphere 45° → 90°"), out,
-          "fig25_sphere_transition")
-    _save(figure_joint_speeds(tr, "Fig. 26: joint velocities in the transitions"), out,
-          "fig26_transition_speeds")
+
+    def have(*names):
+        return all(n in by for n in names)
+
+    cube = [by[f"cube-{g:g}"] for g in GAMMAS if f"cube-{g:g}" in by]
+    sphere = [by[f"sphere-{g:g}"] for g in GAMMAS if f"sphere-{g:g}" in by]
+    if cube:
+        _save(figure_orientation(cube, "Fig. 19: cube"), out, "fig19_cube")
+    if sphere:
+        _save(figure_orientation(sphere, "Fig. 20: sphere"), out, "fig20_sphere")
+    if have("sphere-90"):
+        _save(figure_lines(by["sphere-90"]), out, "fig21_lines_sphere90")
+    if cube + sphere:
+        _save(figure_joint_speeds(cube + sphere, "Fig. 22: joint velocities"), out,
+              "fig22_joint_speeds")
+        _save(figure_torques(cube + sphere), out, "fig23_torques")
+    if have("cube-90to0"):
+        _save(figure_orientation([by["cube-90to0"]], "Fig. 24: cube 90° → 0°"), out,
+              "fig24_cube_transition")
+    if have("sphere-45to90"):
+        _save(figure_orientation([by["sphere-45to90"]], "Fig. 25: sphere 45° → 90°",
+                                 mark_beta=True), out, "fig25_sphere_transition")
+    tr = [by[n] for n in TRANSITIONS if n in by]
+    if tr:
+        _save(figure_joint_speeds(tr, "Fig. 26: joint velocities in the transitions"), out,
+              "fig26_transition_speeds")
     write_summary([case_row(r) for r in results], out)
     return {r.scenario.name: r.status for r in results}

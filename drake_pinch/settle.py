@@ -28,6 +28,19 @@ reach its relations from its start (11-20 s, drake_pinch.reproduce). Measured (h
 model the limit is 1e-3° in 10 s (1.7e-6 rad/s): the half-disk at γ_s = 0° reaches its relations
 at 18.5 s and then rolls on (τ ≈ 3 s) until 35.7 s.
 
+Joints at rest (the report's relation "joints at rest", ``rest_speed``): on a continuous plant
+with ideal sensing, the largest |q̇| of the six joints at each sample. Where the joint speeds
+are sampled, quantised or noisy (``rest_window`` > 0: the prototype's discrete 3-D plant, whose
+SAP step under gravity jitters the true speeds by ~0.006 rad/s RMS even with ideal sensing, and
+any plant behind the digital loop, whose encoder counts jitter the applied damping and so the
+true speeds by 0.003-0.02 rad/s RMS), the largest |mean| of the TRUE joint speeds (the plant's
+q̇, never the estimate) over the trailing ``REST_WINDOW`` = 0.1 s: (q(t) - q(t - 0.1 s)) / 0.1 s,
+which is exactly the mean of the plant's velocities over its steps. 0.1 s is 100 samples of the
+1 kHz loop, ~30 periods of the encoder toggling (docs/section7.md), and short against the 1 s
+hold window; a sub-count oscillation adds at most ~0.003 rad/s to it. Rules 2-3 then judge its
+trend and the drift of the angles over the hold window, so a grasp that slides along its
+equilibrium manifold at a steady mean speed under the tolerance is still not settled.
+
 The stop: with ``simulation.settle.enabled`` the simulator's monitor calls
 ``metrics.Settler.update`` (in metrics, beside the relations it computes)
 at each of its checks; every ``simulation.settle.period`` (default 10 ms) of simulated time the
@@ -43,6 +56,8 @@ from dataclasses import dataclass
 import numpy as np
 
 SETTLED = "settled:"  # how the status message of a run stopped by Settler begins
+REST_WINDOW = 0.1  # s: the mean of the true joint speeds over this window (module docstring)
+REST_PREFIX = "joints at rest"  # how the name of the report's rest relation begins
 
 
 @dataclass(frozen=True)
@@ -57,6 +72,44 @@ def angle_limit_rad(tolerances: dict) -> float:
     """The drift allowed over the horizon (rule 3): the tightest angle tolerance, in rad."""
     return float(np.radians(min(tolerances["parallel_deg"], tolerances["parallel_deg_other"],
                                 tolerances["angle_deg"], tolerances["angle_deg_other"])))
+
+
+def rest_window(scenario) -> float:
+    """The window (s) of the rest statistic (module docstring): 0 (the instantaneous speed) on
+    a continuous plant with ideal sensing; REST_WINDOW on a backend whose ``rest_window`` says
+    so (the prototype) or behind any part of the digital loop (sampling, quantisation, noise)."""
+    from .backends import backend_class
+
+    w = float(getattr(backend_class(scenario.simulation.backend), "rest_window", 0.0))
+    d = scenario.digital
+    if d.sample_period > 0 or d.encoder_resolution_deg > 0 or d.noise_deg > 0:
+        w = max(w, REST_WINDOW)
+    return w
+
+
+def rest_name(window: float) -> str:
+    """The report's name of the rest relation for `window` (rest_window)."""
+    return (f"{REST_PREFIX}: max |mean qdot| over {window:g} s" if window > 0
+            else f"{REST_PREFIX}: max |qdot|")
+
+
+def rest_speed(t, q, qdot, window: float) -> np.ndarray:
+    """(N,) the rest statistic at each sample (module docstring): max_j |q̇_j| when `window` is
+    0; otherwise max_j |q_j(t) - q_j(t')| / (t - t'), t' the earliest sample within `window`
+    before t (the mean true speed over the window; over what has been logged when less than a
+    window has, and the instantaneous |q̇| at the first sample). t (N,), q and qdot (N, n)."""
+    t = np.asarray(t, float)
+    q = np.atleast_2d(np.asarray(q, float))
+    qdot = np.atleast_2d(np.asarray(qdot, float))
+    inst = np.max(np.abs(qdot), axis=1) if qdot.shape[1] else np.zeros(len(t))
+    if window <= 0 or len(t) < 2:
+        return inst
+    j = np.searchsorted(t, t - window * (1 + 1e-9), side="left")
+    span = t - t[j]
+    out = inst.copy()
+    moved = span > 0
+    out[moved] = np.max(np.abs(q[moved] - q[j[moved]]), axis=1) / span[moved]
+    return out
 
 
 def _slopes(t: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -105,14 +158,21 @@ def judge(t, residuals, tolerances, names, pose, hold: float, horizon: float,
         return Verdict(False, f"{names[k]} creeps at {b[k]:+.2e}/s (residual {end[k]:+.3e} of "
                               f"{tol[k]:.0e}): out of tolerance in {max(gone, 0):.2g} s, within "
                               f"the {horizon:g} s horizon")
-    w, _ = _slopes(t, np.asarray(pose, float))
+    why = drift(t, pose, horizon, angle_limit)
+    return Verdict(not why, why)
+
+
+def drift(t, pose, horizon: float, angle_limit: float) -> str:
+    """Rule 3 alone: "" when no angle of `pose` (N, m; the joints, then the object) turns by
+    more than angle_limit within the horizon at its fitted rate over t; else why."""
+    w, _ = _slopes(np.asarray(t, float), np.asarray(pose, float))
     k = int(np.argmax(np.abs(w)))
     if abs(w[k]) * horizon > angle_limit:
         what = f"joint {k + 1}" if k < np.shape(pose)[1] - 1 else "the object"
-        return Verdict(False, f"{what} still turns at {w[k]:+.2e} rad/s: "
-                              f"{np.degrees(abs(w[k]) * horizon):.2g} deg in the {horizon:g} s "
-                              f"horizon, more than {np.degrees(angle_limit):.0e} deg")
-    return Verdict(True)
+        return (f"{what} still turns at {w[k]:+.2e} rad/s: "
+                f"{np.degrees(abs(w[k]) * horizon):.2g} deg in the {horizon:g} s "
+                f"horizon, more than {np.degrees(angle_limit):.0e} deg")
+    return ""
 
 
 def pose_of(finger_state: np.ndarray, object_state: np.ndarray) -> np.ndarray:

@@ -12,7 +12,12 @@ it is given a Meshcat) adds:
   contact forces, moments and hydroelastic pressure patches (``/drake/contact_forces``);
 - :class:`PinchScene`, the overlays of the paper's figures: the fingertip line t1t2 (dark red),
   the interaction line c1c2 (purple), the contact points and the contact force on the object at
-  each c_i (green arrows, ``NEWTONS_PER_METER``) from the contacts port, under ``/drake/pinch``.
+  each c_i (green arrows, ``NEWTONS_PER_METER``) from the contacts port, under ``/drake/pinch``;
+- on a 3-D plant with a contact_cone port (the prototype), :class:`ConeGauges`: per tip, the
+  friction-cone margin |f_t| / (μ f_n) (the whole 3-D tangential force) as a bar beside the
+  tip's finger base, ``GAUGE_LENGTH`` long at the cone's edge (a grey frame marks 1; the bar
+  turns red when the tip slips), under ``/drake/pinch/cone``, and as the value of a read-out
+  slider per tip (``CONE_READOUTS``) in the live page.
 
 Every transform and property :class:`PinchScene` sends carries the context time, so a Meshcat
 recording (:meth:`Visualization.start_recording`) captures it along with Drake's visualizers;
@@ -32,6 +37,7 @@ from pathlib import Path
 
 import numpy as np
 from pydrake.geometry import (
+    Box,
     Cylinder,
     Meshcat,
     MeshcatCone,
@@ -59,6 +65,13 @@ TIP_LINE_RGBA = Rgba(0.75, 0.05, 0.05, 1.0)  # t1 t2
 CONTACT_LINE_RGBA = Rgba(0.55, 0.1, 0.8, 1.0)  # c1 c2
 FORCE_RGBA = Rgba(0.1, 0.65, 0.2, 1.0)
 POINT_RGBA = Rgba(0.1, 0.1, 0.1, 1.0)
+
+
+GAUGE_LENGTH = 0.02  # m: a cone-margin bar at |f_t| = μ f_n (the edge of the cone)
+GAUGE_OK_RGBA = Rgba(0.1, 0.5, 0.9, 0.9)
+GAUGE_SLIP_RGBA = Rgba(0.9, 0.1, 0.1, 0.9)
+GAUGE_FRAME_RGBA = Rgba(0.5, 0.5, 0.5, 0.35)
+CONE_READOUTS = ("tip 1 |f_t|/(mu f_n)", "tip 2 |f_t|/(mu f_n)")  # read-out sliders
 
 
 def start_meshcat(port: int | None = None) -> Meshcat:
@@ -201,6 +214,57 @@ class PinchScene(LeafSystem):
             self._set_visible(self._path("lines", "c1c2"), False, t)
 
 
+class ConeGauges(LeafSystem):
+    """Per tip, the friction-cone margin from the contact_cone port (PlantPorts.contact_cone:
+    per tip f_n, |f_t|, f_t.z_P, margin, slip): a bar below the tip's finger base in {P},
+    growing along -y to GAUGE_LENGTH at margin 1 (capped at 1.5), blue while the tip sticks and
+    red when it slips, inside a grey frame of length GAUGE_LENGTH; and the value of the tip's
+    read-out slider (CONE_READOUTS, 0-1.5). Publishes with the context time at FPS, so the bars
+    are in a recording (the sliders are live only)."""
+
+    def __init__(self, meshcat: Meshcat, scenario: Scenario, prefix: str = PREFIX,
+                 period: float = 1.0 / FPS):
+        super().__init__()
+        from .backends.prototype import CONE_SIZE
+
+        self._meshcat, self._prefix, self._n = meshcat, prefix, CONE_SIZE
+        self._x = (0.0, scenario.fingers.spacing)
+        self._cone = self.DeclareVectorInputPort("contact_cone", 2 * CONE_SIZE)
+        w = 2e-3
+        for i in range(2):
+            base = self._path(i)
+            meshcat.SetObject(base + "/frame", Box(w * 1.6, GAUGE_LENGTH, w * 0.5),
+                              GAUGE_FRAME_RGBA)
+            meshcat.SetTransform(base + "/frame", RigidTransform([0.0, -GAUGE_LENGTH / 2, 0.0]))
+            meshcat.SetObject(base + "/bar/unit", Box(w, 1.0, w), GAUGE_OK_RGBA)
+            meshcat.SetTransform(base + "/bar/unit", RigidTransform([0.0, -0.5, 0.0]))
+            meshcat.SetTransform(base, RigidTransform([self._x[i], -0.01, 0.0]))
+            meshcat.DeleteSlider(CONE_READOUTS[i], strict=False)
+            meshcat.AddSlider(CONE_READOUTS[i], 0.0, 1.5, 0.001, 0.0)
+        self.DeclareInitializationPublishEvent(self._publish)
+        self.DeclarePeriodicPublishEvent(period, 0.0, self._publish)
+        self.DeclareForcedPublishEvent(self._publish)
+
+    def _path(self, i: int) -> str:
+        return f"{self._prefix}/cone/tip{i + 1}"
+
+    def _publish(self, context) -> None:
+        t = context.get_time()
+        c = self._cone.Eval(context)
+        m = self._meshcat
+        for i in range(2):
+            margin, slip = c[i * self._n + 3], c[i * self._n + 4]
+            touching = bool(np.isfinite(margin))
+            value = float(min(margin, 1.5)) if touching else 0.0
+            bar = self._path(i) + "/bar"
+            m.SetProperty(bar, "visible", touching and value > 0, t)
+            m.SetProperty(bar, "scale", [1.0, max(value, 1e-6) * GAUGE_LENGTH, 1.0], t)
+            rgba = GAUGE_SLIP_RGBA if touching and slip > 0.5 else GAUGE_OK_RGBA
+            m.SetProperty(bar + "/unit", "color",
+                          [rgba.r(), rgba.g(), rgba.b(), rgba.a()], t)
+            m.SetSliderValue(CONE_READOUTS[i], value)
+
+
 @dataclass
 class Visualization:
     """What add_visualization added; keeps what recording and the view need.
@@ -220,6 +284,7 @@ class Visualization:
     proximity: MeshcatVisualizer | None = None
     contact_forces: object = None
     contact_forces_prefix: str = "contact_forces"
+    cone: ConeGauges | None = None
 
     def start_recording(self) -> None:
         """Records every visualizer's publishes from now on (one Meshcat recording, FPS)."""
@@ -277,10 +342,15 @@ def add_visualization(builder, handles: PlantPorts, scenario: Scenario,
     builder.Connect(handles.object_state, scene.GetInputPort("object_state"))
     builder.Connect(handles.contacts, scene.GetInputPort("contacts"))
     vis.scene = scene
+    if handles.contact_cone is not None:  # a 3-D plant's friction cone per tip
+        vis.cone = builder.AddSystem(ConeGauges(meshcat, s))
+        vis.cone.set_name("cone_gauges")
+        builder.Connect(handles.contact_cone, vis.cone.GetInputPort("contact_cone"))
     if handles.plane_pose is not None:  # a 3-D plant: the overlays are drawn in {P}
         meshcat.SetTransform(f"/drake/{PREFIX}", handles.plane_pose)
     set_camera(meshcat, s, handles.plane_pose)
     return vis
 
 
-__all__ = ["start_meshcat", "add_visualization", "Visualization", "PinchScene", "set_camera"]
+__all__ = ["start_meshcat", "add_visualization", "Visualization", "PinchScene", "ConeGauges",
+           "set_camera"]

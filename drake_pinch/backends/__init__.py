@@ -64,6 +64,9 @@ class PlantPorts:
             contacts, computed without the rest of the contact sample; the run's grasp-loss
             check (sim.py) reads it at every plant step where the backend has one (else it
             reads contacts). Export it where contacts costs more than the geometry.
+        contact_cone: optional output port (10) of a 3-D plant: per tip f_n, |f_t|, f_t.z_P,
+            |f_t| / (mu f_n) and a slip flag (drake_pinch.backends.prototype.CONE_FIELDS);
+            logged into Result.extras and drawn by the Meshcat view (visualize.ConeGauges).
     """
 
     torque_input: object
@@ -77,6 +80,7 @@ class PlantPorts:
     held_joints: object = None
     plane_pose: object = None
     gaps: object = None
+    contact_cone: object = None
 
 
 @dataclass

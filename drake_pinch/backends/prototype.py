@@ -42,11 +42,25 @@ from pydrake.systems.primitives import MatrixGain
 from ..models import MODELS_DIR, PACKAGE
 from ..profiles import profile_for
 from ..proto_models import prototype_sources
+from ..settle import REST_WINDOW
 from . import CONTACT_SIZE, PlantPorts
 from .hydroelastic import HydroelasticBackend, tip_normal_forces
 
 CONTACT3D_FIELDS = ("cx", "cy", "cz", "nx", "ny", "nz", "Fx", "Fy", "Fz")
 CONTACT3D_SIZE = len(CONTACT3D_FIELDS)
+# The contact_cone port, per tip (2 x CONE_SIZE): the friction cone of the 3-D contact force F
+# on the object with its inward normal n: f_n = F.n (N), |f_t| = |F - f_n n| (N, the whole
+# tangential force: the in-plane part of the contacts port and the out-of-plane friction that
+# carries the object's weight), f_t,z = f_t.z_P (N, the out-of-plane part along {P}'s normal),
+# margin = |f_t| / (mu f_n) (1: on the cone), slip = 1 when margin >= SLIP_MARGIN (NaN where
+# the tip does not touch).
+CONE_FIELDS = ("f_n", "f_t", "f_t_z", "margin", "slip")
+CONE_SIZE = len(CONE_FIELDS)
+# SAP's regularised friction keeps each point of a hydroelastic patch inside its cone while it
+# sticks and puts it on the cone while it slides; the patch's total force reaches the cone only
+# when the whole patch slides (partial slip stays inside it). Within 1 % of the edge counts as
+# slipping.
+SLIP_MARGIN = 0.99
 
 
 def plane_pose(s) -> RigidTransform:
@@ -142,6 +156,7 @@ class ProtoObserver(LeafSystem):
         self._obj_id = int(obj_geom.get_value())
         self._L3 = float(s.fingers.lengths[2])  # tip centre at (0, L3, 0) in link 3
         self._r = s.tips.radius
+        self._mu = float(s.tips.friction)  # tip and object alike (proto_models)
         self._geometry = _Geometry(s.object)
         X_WP = plane_pose(s)
         self._R_WP = tuple(tuple(r) for r in X_WP.rotation().matrix().tolist())
@@ -158,6 +173,7 @@ class ProtoObserver(LeafSystem):
         self.DeclareVectorOutputPort("contacts_3d", 2 * CONTACT3D_SIZE, self._out(3))
         self.DeclareVectorOutputPort("object_pose_3d", 13, self._out(1))
         self.DeclareVectorOutputPort("held_joints", 4, self._calc_held)
+        self.DeclareVectorOutputPort("contact_cone", 2 * CONE_SIZE, self._out(4))
 
     def _calc_finger(self, context, out):
         out.SetFromVector(self._x.Eval(context)[self._finger_idx])
@@ -171,7 +187,8 @@ class ProtoObserver(LeafSystem):
         return calc
 
     def _all(self, context):
-        """(object_state, object_pose_3d, contacts, contacts_3d) of this context."""
+        """(object_state, object_pose_3d, contacts, contacts_3d, contact_cone) of this
+        context."""
         x = self._x.Eval(context)
         key = (context.get_time(), x.tobytes())
         if self._memo is not None and self._memo[0] == key:
@@ -240,7 +257,20 @@ class ProtoObserver(LeafSystem):
             b3 = i * CONTACT3D_SIZE
             spatial[b3: b3 + 3] = c_W
             spatial[b3 + 6: b3 + 9] = F
-        out = (obj, pose, planar, spatial)
+        cone = [math.nan] * (2 * CONE_SIZE)
+        for i in range(2):
+            b3 = i * CONTACT3D_SIZE
+            n, F = spatial[b3 + 3: b3 + 6], spatial[b3 + 6: b3 + 9]
+            fn = F[0] * n[0] + F[1] * n[1] + F[2] * n[2]
+            if not fn > 0:  # no contact (NaN) or no push
+                continue
+            ft = (F[0] - fn * n[0], F[1] - fn * n[1], F[2] - fn * n[2])
+            ftz = ft[0] * R_WP[0][2] + ft[1] * R_WP[1][2] + ft[2] * R_WP[2][2]
+            ftn = math.sqrt(ft[0] ** 2 + ft[1] ** 2 + ft[2] ** 2)
+            margin = ftn / (self._mu * fn) if self._mu > 0 else math.inf
+            cone[i * CONE_SIZE:(i + 1) * CONE_SIZE] = [fn, ftn, ftz, margin,
+                                                       float(margin >= SLIP_MARGIN)]
+        out = (obj, pose, planar, spatial, cone)
         self._memo = (key, out)
         return out
 
@@ -254,6 +284,9 @@ class PrototypeBackend(HydroelasticBackend):
     # 1e-2 rad/s (the issue's bound on the joint speeds at the end of a hold).
     tolerances = {"parallel_deg": 0.3, "parallel_deg_other": 0.3, "force_N": 0.02,
                   "angle_deg": 0.3, "angle_deg_other": 0.3, "speed": 1e-2, "dx2": None}
+    # "Joints at rest" judges the mean of the true joint speeds over this window (s;
+    # drake_pinch.settle.rest_speed): the discrete 3-D plant's speeds jitter under gravity.
+    rest_window = REST_WINDOW
 
     def __init__(self, scenario):
         super().__init__(scenario)
@@ -317,13 +350,14 @@ class PrototypeBackend(HydroelasticBackend):
             object_pose_3d=obs.GetOutputPort("object_pose_3d"),
             held_joints=obs.GetOutputPort("held_joints"),
             plane_pose=X_WP,
+            contact_cone=obs.GetOutputPort("contact_cone"),
         )
         return self.ports
 
     def add_observers(self, builder, sources) -> dict:
         p = self.ports
         return {"contacts_3d": p.contacts_3d, "object_pose_3d": p.object_pose_3d,
-                "held_joints": p.held_joints}
+                "held_joints": p.held_joints, "contact_cone": p.contact_cone}
 
     def set_state(self, root_context, q, v, xo, vo) -> None:
         plant = self._plant

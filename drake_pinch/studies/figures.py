@@ -342,7 +342,83 @@ def sensing(out: Path, rows: list[dict]) -> list[Path]:
     return [*paths, out / "summary.md"]
 
 
-STUDIES = {"roa": roa, "robustness": robustness, "gains": gains, "sensing": sensing}
+ROUGHLY_DEG = 2.0  # |φ2 − φ1 − γ_s| within which "roughly achieved" is counted (section7)
+
+
+def section7(out: Path, rows: list[dict]) -> list[Path]:
+    """The prototype hand over the start (contact-height difference h1 − h2 × initial offset
+    φ2(0) − φ1(0) − γ_s), per object: maps of the final orientation error φ2 − φ1 − γ_s and of
+    eq. (27)'s residual (the signed larger of φ2 − φ1 − γ_s − β_i), and their distributions."""
+    shapes = sorted({r["object.shape"] for r in rows})
+    paths, md = [], ["# Section 7: the prototype hand over the start", ""]
+
+    def start(r):
+        return (round(1e3 * (r["initial.contact_heights[0]"] - r["initial.contact_heights[1]"]),
+                      6), round(r["initial.relative_orientation_deg"] - r["gamma_s_deg"], 6))
+
+    for shape in shapes:
+        mine = [r for r in rows if r["object.shape"] == shape and r["status"] == "ok"
+                and r["rel_orientation_deg"] is not None]
+        lost = sum(r["object.shape"] == shape for r in rows) - len(mine)
+        if not mine:
+            continue
+        hs = sorted({start(r)[0] for r in mine})
+        ds = sorted({start(r)[1] for r in mine})
+        E = np.full((len(hs), len(ds)), np.nan)
+        R = np.full((len(hs), len(ds)), np.nan)
+        for r in mine:
+            h, d = start(r)
+            E[hs.index(h), ds.index(d)] = r["rel_orientation_deg"] - r["gamma_s_deg"]
+            if r["eq27_error_deg"] is not None:
+                R[hs.index(h), ds.index(d)] = r["eq27_error_deg"]
+        gam = mine[0]["gamma_s_deg"]
+        dur = max(r["sim_time_s"] for r in mine)
+        for M, name, label, cmap in (
+                (E, f"section7_{shape}_orientation_error.png",
+                 f"final φ2 − φ1 − γ_s [deg], γ_s = {gam:g}°", "coolwarm"),
+                (R, f"section7_{shape}_eq27_residual.png",
+                 "final eq. (27) residual φ2 − φ1 − γ_s − β_i [deg]", "coolwarm")):
+            fig = _map(ds, hs, M, "initial φ2 − φ1 − γ_s [deg]", "h1 − h2 [mm]", label, cmap,
+                       star=(10.0, 10.0, "the presets' start"),
+                       title=f"{shape}, {dur:g} s: " + label.split(" [")[0])
+            lim = float(np.nanmax(np.abs(M))) if np.isfinite(M).any() else 1.0
+            fig.axes[0].collections[0].set_clim(-lim, lim)  # 0 white on the diverging map
+            fig.axes[0].set_facecolor("0.35")  # a start without a result (not red: a value)
+            fig.axes[0].set_title(fig.axes[0].get_title() + " (grey: no result)", fontsize=10)
+            paths.append(_save(fig, out / name))
+        e, rr = E[np.isfinite(E)], np.abs(R[np.isfinite(R)])
+        rough = np.abs(E) <= ROUGHLY_DEG
+        rows_ok = [f"{h:g}" for h, ok in zip(hs, rough.all(axis=1)) if ok]
+        cols_ok = [f"{d:+g}" for d, ok in zip(ds, rough.all(axis=0)) if ok]
+        md += [f"## {shape} ({len(mine)} runs of {dur:g} s ended ok, {lost} did not; "
+               f"γ_s = {gam:g}°)", "",
+               f"- final φ2 − φ1 − γ_s: median {np.median(e):+.3g}°, 5-95 % "
+               f"[{np.percentile(e, 5):+.3g}°, {np.percentile(e, 95):+.3g}°], range "
+               f"[{e.min():+.3g}°, {e.max():+.3g}°]; |error| ≤ {ROUGHLY_DEG:g}° in "
+               f"{int(rough.sum())} of {len(e)} starts, ≤ 0.5° in "
+               f"{int((np.abs(e) <= 0.5).sum())}",
+               f"- |eq. (27) residual|: median {np.median(rr):.3g}°, 95 % "
+               f"{np.percentile(rr, 95):.3g}°, max {rr.max():.3g}°; ≤ 0.3° (the report's "
+               f"tolerance) in {int((rr <= 0.3).sum())} of {len(rr)}",
+               f"- |error| ≤ {ROUGHLY_DEG:g}° at every start of the heights h1 − h2 [mm]: "
+               f"{', '.join(rows_ok) or 'none'}; of the initial offsets [deg]: "
+               f"{', '.join(cols_ok) or 'none'}", "",
+               "Final φ2 − φ1 − γ_s [deg] (rows h1 − h2 [mm], columns initial "
+               "φ2 − φ1 − γ_s [deg]):", "",
+               *_table(["h1 − h2 \\ offset", *[f"{d:+g}" for d in ds]],
+                       [[f"{h:g}", *[_fmt(E[i, j]) for j in range(len(ds))]]
+                        for i, h in enumerate(hs)]), "",
+               "Eq. (27) residual [deg]:", "",
+               *_table(["h1 − h2 \\ offset", *[f"{d:+g}" for d in ds]],
+                       [[f"{h:g}", *[_fmt(R[i, j]) for j in range(len(ds))]]
+                        for i, h in enumerate(hs)]), ""]
+    md += ["Maps: " + ", ".join(f"`{p.name}`" for p in paths), ""]
+    (out / "summary.md").write_text("\n".join(md))
+    return [*paths, out / "summary.md"]
+
+
+STUDIES = {"roa": roa, "robustness": robustness, "gains": gains, "sensing": sensing,
+           "section7": section7}
 
 
 def draw_study(name: str, out: str | Path) -> list[Path]:
