@@ -17,9 +17,12 @@ set:
   controller.gamma.gamma_deg: 45.0
   simulation.duration: 4.0
 axes:
+  # the heights out of order, so that a sweep cut short still spans them
   - zip:
-      - {path: "initial.contact_heights[0]", linspace: {start: -0.015, stop: 0.015, num: 7}}
-      - {path: "initial.contact_heights[1]", linspace: {start: 0.015, stop: -0.015, num: 7}}
+      - {path: "initial.contact_heights[0]",
+         values: [-0.015, 0.005, 0.015, -0.005, 0.01, 0.0, -0.01]}
+      - {path: "initial.contact_heights[1]",
+         values: [0.015, -0.005, -0.015, 0.005, -0.01, 0.0, 0.01]}
   - zip:
       - {path: initial.relative_orientation_deg, linspace: {start: 5.0, stop: 85.0, num: 9}}
       - {path: initial.phi1_deg, linspace: {start: -2.5, stop: -42.5, num: 9}}
