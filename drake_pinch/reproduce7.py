@@ -213,7 +213,8 @@ def write_summary(rows: list[dict], out) -> None:
 
 
 def _save(fig, out, stem: str) -> None:
-    fig.tight_layout()
+    if fig.get_layout_engine() is None:
+        fig.tight_layout()
     fig.savefig(out / f"{stem}.png", dpi=110)
     fig.savefig(out / f"{stem}.pdf")
 
@@ -292,7 +293,8 @@ def _grid(fig, n: int, rows_per_case: int = 1):
 def _legend(fig, ax, ncol: int = 6) -> None:
     """One legend for the figure, below the panels, at a readable size."""
     handles, labels = ax.get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=ncol, fontsize=9, frameon=False)
+    fig.legend(handles, labels, loc="outside lower center", ncol=ncol, fontsize=9,
+               frameon=False)
 
 
 def figure_joint_speeds(results: list, title: str):
@@ -302,20 +304,23 @@ def figure_joint_speeds(results: list, title: str):
 
     cols = min(3, max(len(results), 1))
     rows = -(-len(results) // cols)
-    fig = Figure(figsize=(4.4 * cols, 3.0 * rows + 1.0))
+    fig = Figure(figsize=(4.4 * cols, 3.0 * rows + 1.5), layout="constrained")
     axes = _grid(fig, len(results))
     for (ax,), r in zip(axes, results):
         for k in range(6):
             ax.plot(r.t, r.finger_state[:, 6 + k], lw=0.7, label=JOINT_LABELS[k])
+        ax.plot(r.t, rest_series(r), "k", lw=1.4,
+                label="report's rest statistic: max |mean| over 0.1 s")
+        ax.axhline(metrics.tolerances(r)["speed"], color="k", ls=":", lw=0.8,
+                   label="its tolerance")
         ax.set_title(r.scenario.name)
         ax.set_xlabel("t (s)")
         ax.set_ylabel("rad/s")
         ax.set_ylim(-0.5, 0.5)
         ax.grid(alpha=0.3)
     if results:
-        _legend(fig, axes[0][0])
+        _legend(fig, axes[0][0], ncol=4)
     fig.suptitle(title + " (true speeds; the start's transient is clipped at ±0.5 rad/s)")
-    fig.tight_layout(rect=(0, 0.06, 1, 1))
     return fig
 
 
@@ -329,7 +334,7 @@ def figure_torques(results: list):
     per = 2 if volts else 1
     cols = min(3, max(len(results), 1))
     rows = -(-len(results) // cols)
-    fig = Figure(figsize=(4.4 * cols, 3.0 * rows * per + 1.0))
+    fig = Figure(figsize=(4.4 * cols, 3.0 * rows * per + 1.5), layout="constrained")
     axes = _grid(fig, len(results), per)
     for panels, r in zip(axes, results):
         ax = panels[0]
@@ -362,11 +367,10 @@ def figure_torques(results: list):
             av.set_ylabel("motor voltage (V)")
             av.grid(alpha=0.3)
     if results:
-        _legend(fig, axes[0][0], ncol=7)
+        _legend(fig, axes[0][0], ncol=4)
     fig.suptitle("Fig. 23: control input, joint torques" +
                  (" and motor voltages" if volts else
                   " (no motor voltage: the motor is not modelled electrically in these runs)"))
-    fig.tight_layout(rect=(0, 0.06, 1, 1))
     return fig
 
 
