@@ -257,7 +257,7 @@ def test_every_shipped_study_expands_to_valid_scenarios():
     from drake_pinch.scenario import parse_scenario
     from drake_pinch.sweep import study_names, study_spec
 
-    counts = {"roa": 416, "robustness": 64, "gains": 36, "sensing": 16}
+    counts = {"roa": 416, "robustness": 64, "gains": 36, "sensing": 16, "section7": 126}
     assert set(study_names()) == set(counts)
     for name, n in counts.items():
         spec = study_spec(name)
