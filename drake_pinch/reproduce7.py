@@ -1,10 +1,10 @@
 """Section 7 in simulation: the prototype hand's hold metrics, cases, ablation and figures.
 
-:func:`hold_report` gathers what the issue's
-acceptance asks per case; :func:`reproduce_section7` (``drake-pinch reproduce --section 7``)
-runs cube and sphere × γ_s ∈ {0°, 45°, 90°}, the transitions cube 90° → 0° and sphere
-45° → 90°, and the ablation (gravity off / ideal loop / both), and writes Figs. 19-26 and
-summary.md/csv.
+:func:`hold_report` gathers what a held grasp is judged on per case;
+:func:`reproduce_section7` (``drake-pinch reproduce --section 7 [--only CASE ...]``) runs cube
+and sphere × γ_s ∈ {0°, 45°, 90°}, the transitions cube 90° → 0° and sphere 45° → 90°, and the
+ablation (gravity off / ideal loop / both / joint 1's gains read at the joint), and writes
+Figs. 19-26 and summary.md/csv with each case's verdict by the report's rule.
 The Section 4 quantities are those of drake_pinch.metrics, computed in the grasp plane {P}
 (the prototype's planar ports are projections onto it).
 """

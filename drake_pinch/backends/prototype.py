@@ -280,8 +280,8 @@ class PrototypeBackend(HydroelasticBackend):
 
     name = "prototype"
     implicit_damping = True  # per instance: False with digital.velocity_estimate
-    # Section 4's world (gravity off, ideal sensing): the issue's 0.3° on the cube; 0.02 N;
-    # 1e-2 rad/s (the issue's bound on the joint speeds at the end of a hold).
+    # Section 4's world (gravity off, ideal sensing): 0.3° on the cube; 0.02 N; 1e-2 rad/s
+    # (the bound on the joint speeds at the end of a hold).
     tolerances = {"parallel_deg": 0.3, "parallel_deg_other": 0.3, "force_N": 0.02,
                   "angle_deg": 0.3, "angle_deg_other": 0.3, "speed": 1e-2, "dx2": None}
     # "Joints at rest" judges the mean of the true joint speeds over this window (s;
