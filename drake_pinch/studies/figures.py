@@ -387,9 +387,11 @@ def section7(out: Path, rows: list[dict]) -> list[Path]:
             fig.axes[0].set_title(fig.axes[0].get_title() + " (grey: no result)", fontsize=10)
             paths.append(_save(fig, out / name))
         e, rr = E[np.isfinite(E)], np.abs(R[np.isfinite(R)])
-        rough = np.abs(E) <= ROUGHLY_DEG
-        rows_ok = [f"{h:g}" for h, ok in zip(hs, rough.all(axis=1)) if ok]
-        cols_ok = [f"{d:+g}" for d, ok in zip(ds, rough.all(axis=0)) if ok]
+        with np.errstate(invalid="ignore"):
+            rough = np.abs(E) <= ROUGHLY_DEG
+        held = rough | ~np.isfinite(E)  # a start without a result does not count against
+        rows_ok = [f"{h:g}" for h, ok in zip(hs, held.all(axis=1)) if ok]
+        cols_ok = [f"{d:+g}" for d, ok in zip(ds, held.all(axis=0)) if ok]
         md += [f"## {shape} ({len(mine)} runs of {dur:g} s ended ok, {lost} did not; "
                f"γ_s = {gam:g}°)", "",
                f"- final φ2 − φ1 − γ_s: median {np.median(e):+.3g}°, 5-95 % "
@@ -400,7 +402,7 @@ def section7(out: Path, rows: list[dict]) -> list[Path]:
                f"- |eq. (27) residual|: median {np.median(rr):.3g}°, 95 % "
                f"{np.percentile(rr, 95):.3g}°, max {rr.max():.3g}°; ≤ 0.3° (the report's "
                f"tolerance) in {int((rr <= 0.3).sum())} of {len(rr)}",
-               f"- |error| ≤ {ROUGHLY_DEG:g}° at every start of the heights h1 − h2 [mm]: "
+               f"- |error| ≤ {ROUGHLY_DEG:g}° at every start swept of the heights h1 − h2 [mm]: "
                f"{', '.join(rows_ok) or 'none'}; of the initial offsets [deg]: "
                f"{', '.join(cols_ok) or 'none'}", "",
                "Final φ2 − φ1 − γ_s [deg] (rows h1 − h2 [mm], columns initial "
