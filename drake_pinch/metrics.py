@@ -338,7 +338,7 @@ def summarize(result: Result) -> dict:
     stopped_settled = result.status == "ok" and result.status_message.startswith(SETTLED)
     verdict = ("stopped" if result.status != "ok" else "not_reached" if not eq_ok
                else "reached" if t_settle is not None else "not_settled")
-    return finite({
+    out = finite({
         "scenario": s.name,
         "backend": result.backend,
         "status": result.status,
@@ -371,9 +371,12 @@ def summarize(result: Result) -> dict:
             "max_joint_speed": float(np.max(np.abs(ser.qdot[k]))),
             "max_object_speed": float(np.linalg.norm(ser.v_obj[k, :2])),  # m/s
             "max_object_angular_speed": float(abs(ser.v_obj[k, 2])),  # rad/s
-            **final_extras(result),  # object_drop (m), tip_slip (m per tip): the 3-D hand
+            # the 3-D hand: object_drop (m), tip_slip (m per tip), the friction cone per tip
+            **final_extras(result),
         },
     })
+    out["why"] = verdict_reasons(out)  # the verdict's reasons in one line
+    return out
 
 
 def finite(obj):
