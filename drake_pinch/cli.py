@@ -1,4 +1,5 @@
-"""The ``drake-pinch`` command line: run, list, summary, view, reproduce, sweep."""
+"""The ``drake-pinch`` command line: run, list, summary, view, reproduce, sweep, hardware,
+control, hil."""
 
 from __future__ import annotations
 
@@ -429,7 +430,152 @@ def build_parser() -> argparse.ArgumentParser:
     sm.add_argument("dir", help="a folder written by 'drake-pinch run'")
     sm.add_argument("--json", action="store_true", help="print summary.json")
     sm.set_defaults(func=cmd_summary)
+    _add_hardware_parsers(sub, common)
     return p
+
+
+# -- the controller on a hand over LCM (drake_pinch.hardware, docs/hardware.md) -----------------
+
+def _hardware_setup(args, what: str):
+    """(scenario, Timing, out folder) for hardware/control/hil, or an exit code."""
+    from .hardware import HardwareError, Timing
+    from .hardware.hil import control_period
+    from .scenario import ScenarioError, load_scenario, scenario_variant
+
+    try:
+        s = load_scenario(args.scenario, force=True)
+        changes = {}
+        if args.duration is not None:
+            changes["simulation.duration"] = args.duration
+        if getattr(args, "backend", None) is not None:
+            changes["simulation.backend"] = args.backend
+        s = scenario_variant(s, changes, force=getattr(args, "force", False))
+        timing = Timing(args.mode, control_period(s, args.period), s.digital.compute_delay,
+                        args.timeout, args.wait).check()
+    except (ScenarioError, ValueError, HardwareError) as e:
+        return _fail(str(e))
+    out = Path(args.out) if args.out else Path("runs") / \
+        f"{safe_folder_name(f'{s.name}-{what}')[0]}"
+    why = _output_folder(out, "--out")
+    if why:
+        return _fail(why)
+    return s, timing, out
+
+
+def cmd_hardware(args) -> int:
+    from . import metrics
+    from .hardware import HardwareError
+    from .hardware.standin import run_hand
+    from .result import write_atomic
+
+    setup = _hardware_setup(args, "hand")
+    if isinstance(setup, int):
+        return setup
+    s, timing, out = setup
+    print(f"drake-pinch hardware: {printable(s.name)} ({s.simulation.backend}) on "
+          f"{printable(args.lcm)}, {timing.mode}, T = {timing.period * 1e3:g} ms, "
+          f"{s.simulation.duration:g} s", file=sys.stderr, flush=True)
+    try:
+        run = run_hand(s, args.lcm, timing, progress=not args.no_progress,
+                       damping=args.damping)
+    except HardwareError as e:
+        return _fail(str(e), e.code)
+    metrics.save(run.result, out)
+    write_atomic(out / "hardware.json", (json.dumps(run.stats, indent=2) + "\n").encode())
+    print(metrics.format_report(metrics.summarize(run.result)))
+    if run.stats.get("watchdog"):
+        print(f"drake-pinch hardware: {run.stats['watchdog']}", file=sys.stderr)
+    print(printable(f"wrote {out / 'result.npz'}, {out / 'summary.json'}, "
+                    f"{out / 'hardware.json'}"))
+    if run.code:
+        return _fail(f"hand stopped: {run.result.status_message} (data up to then kept in "
+                     f"{out})", run.code)
+    return EXIT_OK
+
+
+def cmd_control(args) -> int:
+    from .hardware import HardwareError
+    from .hardware.control import format_control_report, run_control, save_control
+
+    setup = _hardware_setup(args, "control")
+    if isinstance(setup, int):
+        return setup
+    s, timing, out = setup
+    try:
+        log, report, code = run_control(s, args.lcm, timing, damping=args.damping)
+    except HardwareError as e:
+        return _fail(str(e), e.code)
+    paths = save_control(log, report, out)
+    print(format_control_report(report))
+    print(printable(f"wrote {paths[0]}, {paths[1]}"))
+    if code:
+        return _fail(report["message"], code)
+    return EXIT_OK
+
+
+def cmd_hil(args) -> int:
+    from .hardware import HardwareError
+    from .hardware.hil import format_hil, run_hil
+
+    setup = _hardware_setup(args, "hil")
+    if isinstance(setup, int):
+        return setup
+    s, timing, out = setup
+    try:
+        comparison = run_hil(s, timing, out, url=args.lcm, damping=args.damping,
+                             echo=lambda m: print(m, file=sys.stderr))
+    except HardwareError as e:
+        return _fail(str(e), e.code)
+    print(format_hil(comparison))
+    print(printable(f"wrote {out / 'hil.json'}"))
+    return EXIT_OK
+
+
+def _add_hardware_parsers(sub, common) -> None:
+    from .backends import backend_names
+
+    link = _Parser(add_help=False)
+    link.add_argument("scenario", help="a preset name (see 'drake-pinch list') or a YAML file")
+    link.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep",
+                      help="lockstep: the hand advances one period per command (simulated "
+                           "time); realtime: wall-clock pacing (default lockstep)")
+    link.add_argument("--period", type=float,
+                      help="control period in s (default the scenario's digital.sample_period, "
+                           "else 0.001)")
+    link.add_argument("--duration", type=float, help="seconds of the hand's time")
+    link.add_argument("--timeout", type=float,
+                      help="wall s without a message once running: the hand's watchdog, the "
+                           "controller's silent-hand limit (default 2 in lockstep, 0.1 in "
+                           "realtime)")
+    link.add_argument("--damping", choices=("hand", "controller"),
+                      help="who applies -k_v qdot: the hand's drivers (the command is eq. 11 "
+                           "without it), or the controller in its torque (default: as the "
+                           "scenario's plant does)")
+    link.add_argument("--wait", type=float, default=30.0,
+                      help="wall s to wait for the other side's first message (default 30)")
+    link.add_argument("--out", help="output folder (default runs/<scenario>-<command>)")
+
+    hw = sub.add_parser("hardware", parents=[common, link],
+                        help="a stand-in hand on LCM: the scenario's plant publishing joint "
+                             "status and applying torque commands")
+    hw.add_argument("--lcm", required=True, metavar="URL",
+                    help="LCM URL: udpm://239.255.76.67:7667?ttl=0, tcpq://HOST:PORT")
+    hw.add_argument("--backend", choices=backend_names(), help="plant backend")
+    hw.add_argument("--no-progress", action="store_true", help="no progress bar")
+    hw.set_defaults(func=cmd_hardware)
+
+    ct = sub.add_parser("control", parents=[common, link],
+                        help="the PinchController on LCM, driving a hand (or 'hardware')")
+    ct.add_argument("--lcm", required=True, metavar="URL", help="LCM URL of the hand")
+    ct.set_defaults(func=cmd_control)
+
+    hl = sub.add_parser("hil", parents=[common, link],
+                        help="hand and controller as two processes over LCM, compared with "
+                             "the scenario in one diagram")
+    hl.add_argument("--lcm", metavar="URL",
+                    help="LCM URL (default udpm://239.255.76.67:PORT?ttl=0, a free PORT)")
+    hl.add_argument("--backend", choices=backend_names(), help="plant backend")
+    hl.set_defaults(func=cmd_hil)
 
 
 def main(argv=None) -> int:

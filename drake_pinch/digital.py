@@ -35,7 +35,7 @@ import math
 
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
-from pydrake.systems.primitives import Saturation, ZeroOrderHold
+from pydrake.systems.primitives import Adder, MatrixGain, Saturation, ZeroOrderHold
 
 N_JOINTS = 6
 
@@ -76,23 +76,33 @@ class EncoderSampler(LeafSystem):
         else:
             self.DeclareVectorOutputPort("measured", 2 * N_JOINTS, self._calc_direct)
 
-    def _read(self, context) -> tuple[np.ndarray, np.ndarray]:
-        x = self._input.Eval(context)
-        q = x[:N_JOINTS]
-        if self.noise > 0:
-            q = q + self._rng.normal(0.0, self.noise, N_JOINTS)
-        return quantise(q, self.res), x[N_JOINTS:]
-
     def _initialize(self, context, discrete_state):
-        q, v = self._read(context)
-        discrete_state.set_value(np.concatenate([q, np.zeros(N_JOINTS) if self.estimate else v]))
+        discrete_state.set_value(self.first_sample(self._input.Eval(context)))
 
     def _update(self, context, discrete_state):
         old = context.get_discrete_state_vector().value()
-        q, v = self._read(context)
+        discrete_state.set_value(self.next_sample(self._input.Eval(context), old))
+
+    def _read_state(self, x) -> tuple[np.ndarray, np.ndarray]:
+        q = np.asarray(x[:N_JOINTS], dtype=float)
+        if self.noise > 0:
+            q = q + self._rng.normal(0.0, self.noise, N_JOINTS)
+        return quantise(q, self.res), np.asarray(x[N_JOINTS:], dtype=float)
+
+    def first_sample(self, x) -> np.ndarray:
+        """The sample [q_0, v_0] the discrete state starts from, for the true state x (12)
+        (the Simulator's initialisation event; also used outside a diagram, by the LCM
+        controller, drake_pinch.hardware.control)."""
+        q, v = self._read_state(x)
+        return np.concatenate([q, np.zeros(N_JOINTS) if self.estimate else v])
+
+    def next_sample(self, x, old) -> np.ndarray:
+        """The sample of one period later, for the true state x (12) and the previous sample
+        `old` (12)."""
+        q, v = self._read_state(x)
         if self.estimate:
             v = self.a * old[N_JOINTS:] + (1 - self.a) * (q - old[:N_JOINTS]) / self.T
-        discrete_state.set_value(np.concatenate([q, v]))
+        return np.concatenate([q, v])
 
     def _calc_direct(self, context, output: BasicVector):
         x = self._input.Eval(context)
@@ -140,3 +150,19 @@ def add_digital_loop(builder, scenario, finger_state_port, torque_port):
         builder.Connect(applied, sat.get_input_port())
         applied = sat.get_output_port()
     return measured, applied
+
+
+def add_driver_damping(builder, finger_state_port, torque_port, k_v: float):
+    """torque + (-k_v q̇), q̇ the plant's true joint velocities, continuously: a hand whose
+    motor drivers damp the joints (drake-pinch hardware --damping hand). Returns the port of
+    the sum (6). Direct feedthrough from finger_state: the plant's state outputs depend on its
+    state only, so no algebraic loop."""
+    gain = np.hstack([np.zeros((N_JOINTS, N_JOINTS)), -float(k_v) * np.eye(N_JOINTS)])
+    damp = builder.AddSystem(MatrixGain(gain))
+    damp.set_name("driver_damping")
+    builder.Connect(finger_state_port, damp.get_input_port())
+    add = builder.AddSystem(Adder(2, N_JOINTS))
+    add.set_name("driver_torque")
+    builder.Connect(torque_port, add.get_input_port(0))
+    builder.Connect(damp.get_output_port(), add.get_input_port(1))
+    return add.get_output_port()

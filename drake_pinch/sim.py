@@ -17,7 +17,7 @@ from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, Tr
 
 from .backends import CONTACT_SIZE, Backend, PlantPorts, Sources, make_backend
 from .controller import PinchController
-from .digital import add_digital_loop
+from .digital import add_digital_loop, add_driver_damping
 from .gamma import gamma_trajectory
 from .initial import InitialState, solve_initial_state
 from .kinematics import finger_models
@@ -61,7 +61,7 @@ class PinchDiagram:
 
 
 def build_diagram(scenario: Scenario, meshcat=None, gamma_source=None, fd_source=None,
-                  log: bool = True, extend=None) -> PinchDiagram:
+                  log: bool = True, extend=None, hand_damping: bool = False) -> PinchDiagram:
     """The fingers, the object, the controller, the γ_s source and loggers.
 
     Args:
@@ -76,6 +76,10 @@ def build_diagram(scenario: Scenario, meshcat=None, gamma_source=None, fd_source
             (pd.diagram is None then; pd.ports, pd.controller, pd.loggers, pd.gamma_port and
             pd.fd_port are set): add your own systems (a disturbance, a logger, ...) and
             connect them to those ports. What it returns is ignored.
+        hand_damping: the hand's drivers apply -k_v q̇ on the true joint velocity
+            (digital.add_driver_damping; the plant's own where it has implicit damping) and the
+            controller feeds torque_without_damping: the twin of `drake-pinch hardware
+            --damping hand` (docs/hardware.md).
     """
     s = scenario
     builder = DiagramBuilder()
@@ -85,9 +89,11 @@ def build_diagram(scenario: Scenario, meshcat=None, gamma_source=None, fd_source
         finger_models(s), s.tips.radius, s.controller.f_d, s.controller.k_v))
     controller.set_name("pinch_controller")
     torque = controller.GetOutputPort("torque")
-    applied = controller.GetOutputPort("torque_without_damping") if backend.implicit_damping \
-        else torque
+    applied = controller.GetOutputPort("torque_without_damping") \
+        if backend.implicit_damping or hand_damping else torque
     measured, applied = add_digital_loop(builder, s, ports.finger_state, applied)
+    if hand_damping and not backend.implicit_damping:
+        applied = add_driver_damping(builder, ports.finger_state, applied, s.controller.k_v)
     builder.Connect(measured, controller.GetInputPort("finger_state"))
     builder.Connect(applied, ports.torque_input)
     source = None
@@ -408,7 +414,8 @@ def _interrupted_by(signum: int | None) -> str:
 
 
 def simulate(scenario: Scenario, meshcat=None, progress: bool | None = None,
-             realtime_rate: float = 0.0, html=None, stats: dict | None = None) -> Result:
+             realtime_rate: float = 0.0, html=None, stats: dict | None = None,
+             hand_damping: bool = False) -> Result:
     """Runs the scenario and returns its Result (metrics.summarize(result) reports on it).
 
     A run that loses a contact or diverges stops early with that status; everything logged up
@@ -421,6 +428,7 @@ def simulate(scenario: Scenario, meshcat=None, progress: bool | None = None,
         stats: a dict to fill with the integrator's work: "derivatives", "steps" and
             "switches" ((t, scheme taken, derivatives until then) of integration_scheme "fast";
             empty otherwise).
+        hand_damping: build_diagram's (the one-diagram twin of a hand that damps).
     """
     s = scenario
     progress = s.simulation.progress if progress is None else progress
@@ -428,7 +436,7 @@ def simulate(scenario: Scenario, meshcat=None, progress: bool | None = None,
         from .visualize import start_meshcat
 
         meshcat = start_meshcat()
-    pd = build_diagram(s, meshcat=meshcat)
+    pd = build_diagram(s, meshcat=meshcat, hand_damping=hand_damping)
     simulator, context, init = make_simulator(pd, s, realtime_rate)
     monitor = _Monitor(pd, s, progress)
     from .metrics import Settler

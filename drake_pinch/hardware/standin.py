@@ -1,0 +1,316 @@
+"""``drake-pinch hardware``: a scenario's plant as a hand on LCM (docs/hardware.md).
+
+The plant is the scenario's Backend in a Drake diagram of its own (no controller in it): its
+torque input reads a ConstantVectorSource whose value is the latest command; the γ_s and f_d
+sources feed the backend's observers and the log (the hand does not use them). The run's
+checks are the simulation's own (sim.py: NaN, a tip off its face for GAP_GRACE_S).
+
+Each control period T at t_k = kT the hand publishes its status; then
+
+- lockstep: it waits for the command answering t_k, advances to t_k + compute_delay with the
+  previous command, applies the new one and advances to t_{k+1}: the same read-compute-write
+  cycle as the digital loop in one diagram (drake_pinch.digital with sample_period = T).
+- realtime: it advances to t_{k+1} on the wall clock with the command it has; a command that
+  arrives before t_{k+1} (wall) applies from t_{k+1}, one that does not is a deadline miss
+  (the previous command is held).
+
+The watchdog: once running, when no command arrives for ``timeout`` wall seconds, the torque is
+set to zero and stays zero (latched); in lockstep the run ends there (time only moves with
+commands), in realtime the plant goes on without torque to the end. Both are reported (status
+"interrupted", exit 3).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.systems.framework import DiagramBuilder, TriggerType
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, TrajectorySource
+
+from ..backends import Sources, make_backend
+from ..digital import add_driver_damping
+from ..gamma import gamma_trajectory
+from ..result import Result
+from ..scenario import Scenario
+from ..sim import (
+    PinchDiagram,
+    _Monitor,
+    _signals_interrupt,
+    advance_to,
+    make_simulator,
+    result_from_logs,
+)
+from .interface import (
+    COMMAND_CHANNEL,
+    EXIT_RUN_FAILED,
+    NUM_JOINTS,
+    STATUS_CHANNEL,
+    HardwareError,
+    Timing,
+    check_damping,
+    decode_command,
+    encode_status,
+    percentiles,
+    utime_of,
+)
+
+#: Wall seconds between re-publications of a status that has no answer yet (lockstep, and
+#: before the first command): a lost datagram costs this much, not the run.
+RESEND_S = 0.02
+
+
+@dataclass
+class HandRun:
+    """What a stand-in run gives: its Result and the link's statistics (hardware.json)."""
+
+    result: Result
+    stats: dict = field(default_factory=dict)
+    code: int = 0
+
+
+def build_hand(s: Scenario, damping: str = "controller") -> tuple[PinchDiagram, object]:
+    """The plant of `s` with its torque input on a settable source (plus the drivers'
+    damping, digital.add_driver_damping, for damping "hand" on a plant without its own);
+    returns (the PinchDiagram, with controller None, the command source)."""
+    builder = DiagramBuilder()
+    backend = make_backend(s)
+    ports = backend.add_to(builder)
+    command = builder.AddSystem(ConstantVectorSource(np.zeros(NUM_JOINTS)))
+    command.set_name("torque_command")
+    applied = command.get_output_port()
+    if damping == "hand" and not backend.implicit_damping:
+        applied = add_driver_damping(builder, ports.finger_state, applied, s.controller.k_v)
+    builder.Connect(applied, ports.torque_input)
+    gamma = builder.AddSystem(
+        TrajectorySource(gamma_trajectory(s.controller.gamma, s.simulation.duration)))
+    gamma.set_name("gamma_s")
+    fd = builder.AddSystem(ConstantVectorSource([s.controller.f_d]))
+    fd.set_name("f_d")
+    observed = backend.add_observers(builder, Sources(gamma.get_output_port(),
+                                                      fd.get_output_port()))
+    period = backend.log_period(s.simulation.log_period)
+    trigger = ({TriggerType.kForced},) if getattr(backend, "logs_at_steps", False) \
+        else (period,)
+    loggers = {name: LogVectorOutput(port, builder, *trigger) for name, port in (
+        ("finger_state", ports.finger_state), ("object_state", ports.object_state),
+        ("torque", command.get_output_port()), ("gamma", gamma.get_output_port()),
+        ("contacts", ports.contacts), *observed.items())}
+    pd = PinchDiagram(None, backend, None, gamma, loggers, gamma_port=gamma.get_output_port(),
+                      fd_port=fd.get_output_port())
+    pd.diagram = builder.Build()
+    pd.diagram.set_name(f"drake_pinch hand[{s.name}, {backend.name}]")
+    return pd, command
+
+
+class StandIn:
+    """The hand: build it, then :meth:`run` it on an open DrakeLcm."""
+
+    def __init__(self, scenario: Scenario, timing: Timing, progress: bool = False,
+                 damping: str | None = None):
+        self.s, self.timing = scenario, timing.check()
+        damping = check_damping(scenario, damping)
+        self.pd, self.command = build_hand(scenario, damping)
+        self.simulator, self.context, self.init = make_simulator(self.pd, scenario)
+        self.monitor = _Monitor(self.pd, scenario, progress)
+        self.simulator.set_monitor(self.monitor)
+        self._source_context = self.command.GetMyMutableContextFromRoot(self.context)
+        fs = self.pd.ports.finger_state
+        self._fs_context = fs.get_system().GetMyContextFromRoot(self.context)
+        self.damping = self.s.controller.k_v if damping == "hand" else 0.0
+        self.inbox: list[tuple[float, bytes]] = []
+        self.u = np.zeros(NUM_JOINTS)
+        self.tripped_at: float | None = None
+
+    # -- plant ------------------------------------------------------------------------------
+    def state(self) -> np.ndarray:
+        return np.array(self.pd.ports.finger_state.Eval(self._fs_context), float)
+
+    def apply(self, u: np.ndarray) -> None:
+        self.u = np.array(u, float)
+        self.command.get_mutable_source_value(self._source_context).set_value(self.u)
+
+    def advance(self, t: float) -> bool:
+        """Advances to t; False when the run's checks stopped it (or a signal came)."""
+        if t > self.context.get_time():
+            try:
+                advance_to(self.simulator, self.pd, t)
+            except RuntimeError as e:
+                first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+                m = self.monitor
+                if m.status == "ok":
+                    m.status, m.status_time = "diverged", self.context.get_time()
+                    m.message = f"the simulation failed at t = {m.status_time:.4f} s: {first}"
+        return self.monitor.status == "ok" and self.monitor.stop.signum is None
+
+    def publish(self, lcm, t: float) -> None:
+        x = self.state()
+        applied = self.u - self.damping * x[NUM_JOINTS:]
+        lcm.Publish(STATUS_CHANNEL, encode_status(t, x, self.u, applied))
+
+    # -- link -------------------------------------------------------------------------------
+    def _on_command(self, data: bytes) -> None:
+        self.inbox.append((time.perf_counter(), data))
+
+    def _commands(self) -> list[tuple[float, int, np.ndarray]]:
+        """The commands received since the last call: (wall time, utime, torque)."""
+        got, self.inbox = self.inbox, []
+        return [(w, *decode_command(d)) for w, d in got]
+
+    def _await(self, lcm, t: float, limit: float, what: str):
+        """Waits (re-publishing the status of t) for the command answering t; returns
+        (wall time, torque), or None after `limit` wall seconds."""
+        want = utime_of(t)
+        start = last_sent = time.perf_counter()
+        while True:
+            for w, utime, tau in self._commands():
+                if utime == want:
+                    return w, tau
+            now = time.perf_counter()
+            if now - start > limit:
+                return None
+            if self.monitor.stop.signum is not None:
+                return None
+            if now - last_sent > RESEND_S:
+                self.publish(lcm, t)
+                last_sent = now
+            lcm.HandleSubscriptions(1)
+
+    def run(self, lcm) -> HandRun:
+        s, T = self.s, self.timing.period
+        n = int(round(s.simulation.duration / T))
+        lcm.Subscribe(COMMAND_CHANNEL, self._on_command)
+        self.simulator.Initialize()
+        stats = {"mode": self.timing.mode, "period_s": T, "periods": 0, "watchdog": None}
+        wall0 = time.perf_counter()
+        code = 0
+        with _signals_interrupt(self.monitor.stop):
+            try:
+                self.publish(lcm, 0.0)
+                first = self._await(lcm, 0.0, self.timing.wait, "first")
+                if first is None:
+                    if self.monitor.stop.signum is None:
+                        raise HardwareError(
+                            f"no command on {COMMAND_CHANNEL} within {self.timing.wait:g} s: "
+                            "is the controller running on the same --lcm URL?",
+                            EXIT_RUN_FAILED)
+                else:
+                    run = self._lockstep if self.timing.mode == "lockstep" else self._realtime
+                    run(lcm, n, first, stats)
+            except HardwareError as e:
+                code = e.code
+                self.apply(np.zeros(NUM_JOINTS))
+                m = self.monitor
+                m.status, m.status_time = "interrupted", self.context.get_time()
+                m.message = str(e)
+        m = self.monitor
+        if m.stop.signum is not None and m.status == "ok":
+            m.status, m.status_time = "interrupted", self.context.get_time()
+            m.message = f"interrupted by a signal at t = {m.status_time:.4f} s"
+        if self.tripped_at is not None:
+            code = code or EXIT_RUN_FAILED
+            if m.status == "ok":
+                m.status, m.status_time = "interrupted", self.tripped_at
+                m.message = stats["watchdog"]
+        if m.status != "ok":
+            code = code or EXIT_RUN_FAILED
+        result = result_from_logs(self.pd, self.context, s, self.init, status=m.status,
+                                  status_time=m.status_time, status_message=m.message,
+                                  wall_time_s=time.perf_counter() - wall0)
+        if self.damping:  # the hand's own damping: what it applied is command - k_v q̇
+            result.torque = result.torque - self.damping * result.finger_state[:, NUM_JOINTS:]
+        stats["sim_time_s"] = float(self.context.get_time())
+        stats["wall_s"] = float(time.perf_counter() - wall0)
+        return HandRun(result, stats, code)
+
+    def _trip(self, stats: dict, since_wall: float) -> None:
+        t = self.context.get_time()
+        self.tripped_at = t
+        self.apply(np.zeros(NUM_JOINTS))
+        stats["watchdog"] = (f"watchdog: no command on {COMMAND_CHANNEL} for "
+                             f"{self.timing.timeout:g} s (wall) at t = {t:.4f} s; torque set to "
+                             "zero")
+        stats["watchdog_t"] = t
+
+    def _lockstep(self, lcm, n: int, first, stats: dict) -> None:
+        T, delay = self.timing.period, self.timing.compute_delay
+        latency, reply = [], first
+        for k in range(n):
+            t = k * T
+            if k > 0:
+                sent = time.perf_counter()
+                self.publish(lcm, t)
+                reply = self._await(lcm, t, self.timing.timeout, "next")
+                if reply is None:
+                    if self.monitor.stop.signum is None:
+                        self._trip(stats, sent)
+                    return
+                latency.append(reply[0] - sent)
+            if delay > 0 and not self.advance(t + delay):
+                return
+            self.apply(reply[1])
+            if not self.advance((k + 1) * T):
+                return
+            stats["periods"] = k + 1
+        stats["round_trip_ms"] = percentiles(latency, 1e3)
+
+    def _realtime(self, lcm, n: int, first, stats: dict) -> None:
+        T = self.timing.period
+        self.apply(first[1])
+        start = time.perf_counter()  # wall time of t = 0
+        published = {0: start}
+        last_command = start
+        latency, jitter, misses, late, overruns = [], [], 0, 0, 0
+        answered = {0}
+        for k in range(n):
+            if not self.advance((k + 1) * T):
+                return
+            stats["periods"] = k + 1
+            due = start + (k + 1) * T
+            if time.perf_counter() > due:
+                overruns += 1  # the plant took longer than T of wall time for T simulated
+            # Commands until the period's wall deadline.
+            latest = None
+            while True:
+                lcm.HandleSubscriptions(0)
+                for w, utime, tau in self._commands():
+                    last_command = w
+                    k_of = int(round(utime * 1e-6 / T))
+                    if k_of in published and k_of not in answered:
+                        answered.add(k_of)
+                        latency.append(w - published[k_of])
+                        if k_of < k:
+                            late += 1
+                    if latest is None or utime >= latest[0]:
+                        latest = (utime, tau)
+                now = time.perf_counter()
+                if now >= due:
+                    break
+                time.sleep(min(due - now, 2e-4))
+            if k not in answered:
+                misses += 1
+            if self.tripped_at is None:
+                if latest is not None:
+                    self.apply(latest[1])
+                elif time.perf_counter() - last_command > self.timing.timeout:
+                    self._trip(stats, last_command)
+            if k + 1 < n:
+                now = time.perf_counter()
+                self.publish(lcm, (k + 1) * T)
+                published[k + 1] = now
+                jitter.append(now - due)
+        stats.update({
+            "deadline_misses": misses, "late_commands": late, "plant_overruns": overruns,
+            "deadline_met_fraction": 1.0 - misses / max(n, 1),
+            "latency_ms": percentiles(latency, 1e3),
+            "publish_jitter_ms": percentiles(jitter, 1e3)})
+
+
+def run_hand(s: Scenario, url: str, timing: Timing, progress: bool = False,
+             damping: str | None = None) -> HandRun:
+    """Builds the hand for `s` and runs it on LCM at `url` (checked first)."""
+    from .interface import open_lcm
+
+    lcm = open_lcm(url)
+    return StandIn(s, timing, progress, damping).run(lcm)
