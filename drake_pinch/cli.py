@@ -554,13 +554,14 @@ def _add_hardware_parsers(sub, common) -> None:
     link.add_argument("--wait", type=float, default=30.0,
                       help="wall s to wait for the other side's first message (default 30)")
     link.add_argument("--out", help="output folder (default runs/<scenario>-<command>)")
+    link.add_argument("--backend", choices=backend_names(),
+                      help="the scenario's plant backend (the controller reads only its damping)")
 
     hw = sub.add_parser("hardware", parents=[common, link],
                         help="a stand-in hand on LCM: the scenario's plant publishing joint "
                              "status and applying torque commands")
     hw.add_argument("--lcm", required=True, metavar="URL",
                     help="LCM URL: udpm://239.255.76.67:7667?ttl=0, tcpq://HOST:PORT")
-    hw.add_argument("--backend", choices=backend_names(), help="plant backend")
     hw.add_argument("--no-progress", action="store_true", help="no progress bar")
     hw.set_defaults(func=cmd_hardware)
 
@@ -574,7 +575,6 @@ def _add_hardware_parsers(sub, common) -> None:
                              "the scenario in one diagram")
     hl.add_argument("--lcm", metavar="URL",
                     help="LCM URL (default udpm://239.255.76.67:PORT?ttl=0, a free PORT)")
-    hl.add_argument("--backend", choices=backend_names(), help="plant backend")
     hl.set_defaults(func=cmd_hil)
 
 

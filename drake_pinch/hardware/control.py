@@ -109,7 +109,7 @@ def run_control(s: Scenario, url: str, timing: Timing, duration: float | None = 
     from .interface import open_lcm
 
     timing.check()
-    lcm = open_lcm(url)
+    lcm = open_lcm(url) if isinstance(url, str) else url  # or an open DrakeLcm
     ctl = DigitalController(s, timing, damping)
     duration = s.simulation.duration if duration is None else duration
     end = utime_of(duration) - utime_of(timing.period)

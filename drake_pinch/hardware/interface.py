@@ -216,7 +216,7 @@ def decode_status(data: bytes) -> tuple[int, np.ndarray, np.ndarray]:
 
     try:
         m = lcmt_iiwa_status.decode(data)
-    except ValueError:
+    except (ValueError, struct.error):  # a wrong fingerprint, or a truncated message
         raise HardwareError(f"a message on {STATUS_CHANNEL} is not an lcmt_iiwa_status") \
             from None
     if m.num_joints != NUM_JOINTS:
@@ -245,7 +245,7 @@ def decode_command(data: bytes) -> tuple[int, np.ndarray]:
 
     try:
         m = lcmt_iiwa_command.decode(data)
-    except ValueError:
+    except (ValueError, struct.error):
         raise HardwareError(f"a message on {COMMAND_CHANNEL} is not an lcmt_iiwa_command") \
             from None
     if m.num_torques != NUM_JOINTS:

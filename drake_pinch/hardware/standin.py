@@ -224,10 +224,12 @@ class StandIn:
         stats["wall_s"] = float(time.perf_counter() - wall0)
         return HandRun(result, stats, code)
 
-    def _trip(self, stats: dict, since_wall: float) -> None:
+    def _trip(self, lcm, stats: dict) -> None:
+        """The watchdog: zero torque, latched, announced in one more status."""
         t = self.context.get_time()
         self.tripped_at = t
         self.apply(np.zeros(NUM_JOINTS))
+        self.publish(lcm, t)
         stats["watchdog"] = (f"watchdog: no command on {COMMAND_CHANNEL} for "
                              f"{self.timing.timeout:g} s (wall) at t = {t:.4f} s; torque set to "
                              "zero")
@@ -244,7 +246,7 @@ class StandIn:
                 reply = self._await(lcm, t, self.timing.timeout, "next")
                 if reply is None:
                     if self.monitor.stop.signum is None:
-                        self._trip(stats, sent)
+                        self._trip(lcm, stats)
                     return
                 latency.append(reply[0] - sent)
             if delay > 0 and not self.advance(t + delay):
@@ -294,7 +296,7 @@ class StandIn:
                 if latest is not None:
                     self.apply(latest[1])
                 elif time.perf_counter() - last_command > self.timing.timeout:
-                    self._trip(stats, last_command)
+                    self._trip(lcm, stats)
             if k + 1 < n:
                 now = time.perf_counter()
                 self.publish(lcm, (k + 1) * T)
@@ -312,5 +314,5 @@ def run_hand(s: Scenario, url: str, timing: Timing, progress: bool = False,
     """Builds the hand for `s` and runs it on LCM at `url` (checked first)."""
     from .interface import open_lcm
 
-    lcm = open_lcm(url)
+    lcm = open_lcm(url) if isinstance(url, str) else url  # or an open DrakeLcm
     return StandIn(s, timing, progress, damping).run(lcm)
