@@ -157,8 +157,9 @@ def test_joint_count_mismatch_exit_2_before_any_command():
     s = _scenario("rolling", 0.1)
 
     def publish():
-        time.sleep(0.2)
-        lcm.Publish(STATUS_CHANNEL, m.encode())
+        for _ in range(10):
+            time.sleep(0.2)
+            lcm.Publish(STATUS_CHANNEL, m.encode())
 
     threading.Thread(target=publish, daemon=True).start()
     with pytest.raises(HardwareError) as e:
@@ -181,7 +182,11 @@ def test_joint_count_mismatch_exit_2_before_any_command():
     threading.Thread(target=bad_command, daemon=True).start()
     run = hand.run(lcm)
     assert run.code == 2 and "5 torques" in run.result.status_message
-    assert hand.context.get_time() == 0 and np.array_equal(hand.state(), x0)
+    # no torque was ever applied: the hand only waited, its first sample taken (t = δ)
+    assert not np.any(run.result.torque) and not np.any(hand.u)
+    assert hand.context.get_time() <= s.digital.compute_delay + 1e-12
+    # (in those 0.1 ms the pressed tips push the free fingers back by ~1e-5 rad)
+    assert np.abs(hand.state()[:6] - x0[:6]).max() < 1e-4
 
 
 def test_silent_hand_exits_3():

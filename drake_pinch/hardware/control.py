@@ -68,11 +68,27 @@ class DigitalController:
                                       d.seed)
         self.limit = d.torque_limit
         self.sample = None
+        self._warm_up()
 
-    def step(self, t: float, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-        """(command, full eq. 11, the sample used, γ_s) for the status x at t."""
+    def _warm_up(self) -> None:
+        """Evaluates the torque once (the compiled kernel compiles on its first call, seconds
+        that must not fall into the first period)."""
+        c = self.context
+        self.controller.GetInputPort("finger_state").FixValue(c, np.zeros(2 * NUM_JOINTS))
+        self.controller.GetInputPort("gamma_s").FixValue(c, [0.0])
+        self.controller.GetInputPort("f_d").FixValue(c, [self.s.controller.f_d])
+        self.port.Eval(c)
+        self.full.Eval(c)
+
+    def step(self, t: float, x: np.ndarray, start_q: np.ndarray | None = None
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+        """(command, full eq. 11, the sample used, γ_s) for the status x at t; `start_q`, the
+        angles at start-up, initialises the encoders on the first call (default x's)."""
         if self.sample is None:  # the diagram's initialisation event, then the update at t = 0
-            self.sample = self.encoder.first_sample(x)
+            x0 = np.array(x, float)
+            if start_q is not None:
+                x0[:NUM_JOINTS] = start_q
+            self.sample = self.encoder.first_sample(x0)
         self.sample = self.encoder.next_sample(x, self.sample)
         gamma = gamma_at(self.s.controller.gamma, t + self.timing.compute_delay)
         c = self.context
@@ -110,11 +126,11 @@ def run_control(s: Scenario, url: str, timing: Timing, duration: float | None = 
 
     timing.check()
     lcm = open_lcm(url) if isinstance(url, str) else url  # or an open DrakeLcm
+    inbox: list[tuple[float, bytes]] = []
+    lcm.Subscribe(STATUS_CHANNEL, lambda data: inbox.append((time.perf_counter(), data)))
     ctl = DigitalController(s, timing, damping)
     duration = s.simulation.duration if duration is None else duration
     end = utime_of(duration) - utime_of(timing.period)
-    inbox: list[tuple[float, bytes]] = []
-    lcm.Subscribe(STATUS_CHANNEL, lambda data: inbox.append((time.perf_counter(), data)))
     log = ControlLog()
     answered: dict[int, bytes] = {}
     last = time.perf_counter()
@@ -135,7 +151,8 @@ def run_control(s: Scenario, url: str, timing: Timing, duration: float | None = 
         if timing.mode == "realtime":
             got = got[-1:]  # only the newest state matters
         for w, data in got:
-            utime, x, _ = decode_status(data)  # HardwareError (exit 2) before any command
+            # HardwareError (exit 2) before any command
+            utime, x, _, start_q = decode_status(data, with_start=True)
             last, limit = w, timing.timeout
             if utime in answered:  # a re-published status: the same answer again
                 lcm.Publish(COMMAND_CHANNEL, answered[utime])
@@ -143,7 +160,7 @@ def run_control(s: Scenario, url: str, timing: Timing, duration: float | None = 
             if log.t and utime < utime_of(log.t[-1]):
                 continue  # older than one answered already
             t = utime * 1e-6
-            u, full, sample, gamma = ctl.step(t, x)
+            u, full, sample, gamma = ctl.step(t, x, start_q)
             msg = encode_command(utime, u)
             lcm.Publish(COMMAND_CHANNEL, msg)
             sent = time.perf_counter()

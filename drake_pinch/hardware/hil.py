@@ -167,10 +167,15 @@ def format_hil(c: dict) -> str:
         lines.append(f"  round trip p50/p99/max {r['p50']:.3f}/{r['p99']:.3f}/{r['max']:.3f} ms "
                      f"over {r['n']} periods")
     if h.get("latency_ms"):
-        r, j = h["latency_ms"], h["publish_jitter_ms"]
-        lines.append(f"  deadline met in {100 * h['deadline_met_fraction']:.2f} % of "
-                     f"{h['periods']} periods ({h['deadline_misses']} missed, "
-                     f"{h['plant_overruns']} plant overruns); latency p50/p99 "
-                     f"{r['p50']:.3f}/{r['p99']:.3f} ms; publish jitter p50/p99 "
-                     f"{j['p50']:.3f}/{j['p99']:.3f} ms")
+        lines.append(format_realtime(h))
     return "\n".join(lines)
+
+
+def format_realtime(h: dict) -> str:
+    """The realtime statistics of a hand's hardware.json, in one line."""
+    r, j = h["latency_ms"], h["jitter_ms"]
+    pct = (lambda p: "-" if not p["n"] else f"{p['p50']:.3f}/{p['p99']:.3f}")  # noqa: E731
+    return (f"  deadline met in {100 * h['deadline_met_fraction']:.2f} % of {h['periods']} "
+            f"periods ({h['deadline_misses']} missed); plant in real time in "
+            f"{100 * h['realtime_fraction']:.2f} % ({h['plant_overruns']} overruns); latency "
+            f"p50/p99 {pct(r)} ms; jitter p50/p99 {pct(j)} ms")

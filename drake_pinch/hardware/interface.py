@@ -9,9 +9,10 @@ order of the port contract (docs/design.md): [q11, q12, q13, q21, q22, q23].
   (rad), ``joint_velocity_estimated`` (rad/s), ``joint_torque_commanded`` (N m, the command
   being applied), ``joint_torque_measured`` (N m, what the hand applies: the command, zero
   after the watchdog tripped, plus the hand's own damping where it has one),
-  ``joint_torque_external`` (zeros: not measured); the position fields
-  ``joint_position_commanded`` / ``_ipo`` are the measured angles (torque-only: no position
-  command exists).
+  ``joint_torque_external`` (zeros: not measured); ``joint_position_commanded`` is the
+  measured angles (torque-only: no position command exists), and so is ``joint_position_ipo``
+  except in the first status, where it holds the angles at start-up, before the plant's first
+  step (the controller's velocity filter starts from them, as the diagram's encoders do).
 - ``COMMAND_CHANNEL`` (controller → hand), ``lcmt_iiwa_command``: ``utime`` the ``utime`` of the
   status the command answers; ``num_joints`` 0 (no position command); ``joint_torque`` the six
   joint torques (N m).
@@ -42,8 +43,8 @@ MODES = ("lockstep", "realtime")
 
 
 #: The default watchdog / silence limit (wall s): a lockstep plant may be much slower than real
-#: time (2 s covers the prototype's slowest periods seen); in realtime 100 periods at 1 kHz.
-TIMEOUT_S = {"lockstep": 2.0, "realtime": 0.1}
+#: time (2 s covers the slowest periods seen on a loaded machine); in realtime 0.5 s.
+TIMEOUT_S = {"lockstep": 2.0, "realtime": 0.5}
 DAMPING = ("hand", "controller")
 
 
@@ -106,6 +107,9 @@ class Timing:
             raise HardwareError(f"--mode must be one of {', '.join(MODES)}, got {self.mode!r}")
         if not (np.isfinite(self.period) and self.period > 0):
             raise HardwareError(f"--period must be > 0 s, got {self.period}")
+        if self.mode == "lockstep" and not self.compute_delay > 0:
+            raise HardwareError("lockstep needs digital.compute_delay > 0 (the command applies "
+                                "that long after its status's sample)")
         if not (0 <= self.compute_delay < self.period):
             raise HardwareError(f"the compute delay must be in [0, period) = [0, {self.period:g})"
                                 f" s, got {self.compute_delay:g}")
@@ -192,7 +196,10 @@ def open_lcm(url: str):
 
 # -- messages ------------------------------------------------------------------------------------
 
-def encode_status(t: float, x: np.ndarray, commanded: np.ndarray, applied: np.ndarray) -> bytes:
+def encode_status(t: float, x: np.ndarray, commanded: np.ndarray, applied: np.ndarray,
+                  start_q: np.ndarray | None = None) -> bytes:
+    """The status message; `start_q` (the angles at start-up, before the plant's first step)
+    goes into joint_position_ipo of the first status (else the measured angles)."""
     from drake import lcmt_iiwa_status
 
     m = lcmt_iiwa_status()
@@ -201,7 +208,7 @@ def encode_status(t: float, x: np.ndarray, commanded: np.ndarray, applied: np.nd
     q = [float(v) for v in x[:NUM_JOINTS]]
     m.joint_position_measured = q
     m.joint_position_commanded = q
-    m.joint_position_ipo = q
+    m.joint_position_ipo = q if start_q is None else [float(v) for v in start_q]
     m.joint_velocity_estimated = [float(v) for v in x[NUM_JOINTS:2 * NUM_JOINTS]]
     m.joint_torque_commanded = [float(v) for v in commanded]
     m.joint_torque_measured = [float(v) for v in applied]
@@ -209,9 +216,10 @@ def encode_status(t: float, x: np.ndarray, commanded: np.ndarray, applied: np.nd
     return m.encode()
 
 
-def decode_status(data: bytes) -> tuple[int, np.ndarray, np.ndarray]:
-    """(utime, x = [q, q̇] (12), applied torque (6)); HardwareError (exit 2) on a message that
-    is not an lcmt_iiwa_status of six joints."""
+def decode_status(data: bytes, with_start: bool = False) -> tuple:
+    """(utime, x = [q, q̇] (12), applied torque (6)) and, `with_start`, the start-up angles
+    (joint_position_ipo, 6); HardwareError (exit 2) on a message that is not an
+    lcmt_iiwa_status of six joints."""
     from drake import lcmt_iiwa_status
 
     try:
@@ -223,7 +231,8 @@ def decode_status(data: bytes) -> tuple[int, np.ndarray, np.ndarray]:
         raise HardwareError(f"the hand reports {m.num_joints} joints on {STATUS_CHANNEL}; the "
                             f"scenario's fingers have {NUM_JOINTS} driven joints")
     x = np.array([*m.joint_position_measured, *m.joint_velocity_estimated], float)
-    return m.utime, x, np.array(m.joint_torque_measured, float)
+    out = (m.utime, x, np.array(m.joint_torque_measured, float))
+    return (*out, np.array(m.joint_position_ipo, float)) if with_start else out
 
 
 def encode_command(utime: int, torque: np.ndarray) -> bytes:

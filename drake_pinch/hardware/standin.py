@@ -10,9 +10,12 @@ Each control period T at t_k = kT the hand publishes its status; then
 - lockstep: it waits for the command answering t_k, advances to t_k + compute_delay with the
   previous command, applies the new one and advances to t_{k+1}: the same read-compute-write
   cycle as the digital loop in one diagram (drake_pinch.digital with sample_period = T).
-- realtime: it advances to t_{k+1} on the wall clock with the command it has; a command that
-  arrives before t_{k+1} (wall) applies from t_{k+1}, one that does not is a deadline miss
-  (the previous command is held).
+- realtime: it advances to t_{k+1} with the command it has, paced by the wall clock (t = 0 is
+  when the first command came); a command that has arrived by the period's boundary (the wall
+  time of t_{k+1}, or the end of the plant's step when the plant is slower than real time:
+  the schedule then slips, counted as a plant overrun) applies from t_{k+1}; one that has not
+  is a deadline miss (the previous command is held). Latency is the wall time from publishing
+  a status to the hand reading its answer (which it does between plant steps).
 
 The watchdog: once running, when no command arrives for ``timeout`` wall seconds, the torque is
 set to zero and stays zero (latched); in lockstep the run ends there (time only moves with
@@ -30,7 +33,7 @@ from pydrake.systems.framework import DiagramBuilder, TriggerType
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, TrajectorySource
 
 from ..backends import Sources, make_backend
-from ..digital import add_driver_damping
+from ..digital import EncoderSampler, add_driver_damping
 from ..gamma import gamma_trajectory
 from ..result import Result
 from ..scenario import Scenario
@@ -70,7 +73,8 @@ class HandRun:
     code: int = 0
 
 
-def build_hand(s: Scenario, damping: str = "controller") -> tuple[PinchDiagram, object]:
+def build_hand(s: Scenario, damping: str = "controller", period: float = 1e-3
+               ) -> tuple[PinchDiagram, object]:
     """The plant of `s` with its torque input on a settable source (plus the drivers'
     damping, digital.add_driver_damping, for damping "hand" on a plant without its own);
     returns (the PinchDiagram, with controller None, the command source)."""
@@ -83,6 +87,11 @@ def build_hand(s: Scenario, damping: str = "controller") -> tuple[PinchDiagram, 
     if damping == "hand" and not backend.implicit_damping:
         applied = add_driver_damping(builder, ports.finger_state, applied, s.controller.k_v)
     builder.Connect(applied, ports.torque_input)
+    # The status's sample: taken at t_k under the same event rules as the diagram's encoders
+    # (drake_pinch.digital: after a discrete plant's step at t_k), no quantisation.
+    status = builder.AddSystem(EncoderSampler(period))
+    status.set_name("status_sampler")
+    builder.Connect(ports.finger_state, status.get_input_port())
     gamma = builder.AddSystem(
         TrajectorySource(gamma_trajectory(s.controller.gamma, s.simulation.duration)))
     gamma.set_name("gamma_s")
@@ -101,6 +110,7 @@ def build_hand(s: Scenario, damping: str = "controller") -> tuple[PinchDiagram, 
                       fd_port=fd.get_output_port())
     pd.diagram = builder.Build()
     pd.diagram.set_name(f"drake_pinch hand[{s.name}, {backend.name}]")
+    pd.status_sampler = status
     return pd, command
 
 
@@ -111,7 +121,7 @@ class StandIn:
                  damping: str | None = None):
         self.s, self.timing = scenario, timing.check()
         damping = check_damping(scenario, damping)
-        self.pd, self.command = build_hand(scenario, damping)
+        self.pd, self.command = build_hand(scenario, damping, timing.period)
         self.simulator, self.context, self.init = make_simulator(self.pd, scenario)
         self.monitor = _Monitor(self.pd, scenario, progress)
         self.simulator.set_monitor(self.monitor)
@@ -120,6 +130,7 @@ class StandIn:
         self._fs_context = fs.get_system().GetMyContextFromRoot(self.context)
         self.damping = self.s.controller.k_v if damping == "hand" else 0.0
         self.inbox: list[tuple[float, bytes]] = []
+        self._status = b""
         self.u = np.zeros(NUM_JOINTS)
         self.tripped_at: float | None = None
 
@@ -144,10 +155,19 @@ class StandIn:
                     m.message = f"the simulation failed at t = {m.status_time:.4f} s: {first}"
         return self.monitor.status == "ok" and self.monitor.stop.signum is None
 
-    def publish(self, lcm, t: float) -> None:
-        x = self.state()
+    def sampled(self) -> np.ndarray:
+        """The status sampler's [q, q̇]: the last sample (at the last multiple of T that the
+        simulator has processed)."""
+        sampler = self.pd.status_sampler
+        return np.array(sampler.GetMyContextFromRoot(self.context)
+                        .get_discrete_state_vector().value(), float)
+
+    def publish(self, lcm, t: float, x: np.ndarray | None = None, start_q=None) -> None:
+        """Publishes the status of t: `x` (default the plant's state now) and the torque."""
+        x = self.state() if x is None else x
         applied = self.u - self.damping * x[NUM_JOINTS:]
-        lcm.Publish(STATUS_CHANNEL, encode_status(t, x, self.u, applied))
+        self._status = encode_status(t, x, self.u, applied, start_q)
+        lcm.Publish(STATUS_CHANNEL, self._status)
 
     # -- link -------------------------------------------------------------------------------
     def _on_command(self, data: bytes) -> None:
@@ -173,7 +193,7 @@ class StandIn:
             if self.monitor.stop.signum is not None:
                 return None
             if now - last_sent > RESEND_S:
-                self.publish(lcm, t)
+                lcm.Publish(STATUS_CHANNEL, self._status)
                 last_sent = now
             lcm.HandleSubscriptions(1)
 
@@ -182,22 +202,21 @@ class StandIn:
         n = int(round(s.simulation.duration / T))
         lcm.Subscribe(COMMAND_CHANNEL, self._on_command)
         self.simulator.Initialize()
+        self._warm_up()
         stats = {"mode": self.timing.mode, "period_s": T, "periods": 0, "watchdog": None}
         wall0 = time.perf_counter()
         code = 0
         with _signals_interrupt(self.monitor.stop):
             try:
-                self.publish(lcm, 0.0)
-                first = self._await(lcm, 0.0, self.timing.wait, "first")
-                if first is None:
-                    if self.monitor.stop.signum is None:
-                        raise HardwareError(
-                            f"no command on {COMMAND_CHANNEL} within {self.timing.wait:g} s: "
-                            "is the controller running on the same --lcm URL?",
-                            EXIT_RUN_FAILED)
+                if self.timing.mode == "lockstep":
+                    self._lockstep(lcm, n, stats)
                 else:
-                    run = self._lockstep if self.timing.mode == "lockstep" else self._realtime
-                    run(lcm, n, first, stats)
+                    self.publish(lcm, 0.0)
+                    first = self._await(lcm, 0.0, self.timing.wait, "first")
+                    if first is None:
+                        self._no_controller()
+                    else:
+                        self._realtime(lcm, n, first, stats)
             except HardwareError as e:
                 code = e.code
                 self.apply(np.zeros(NUM_JOINTS))
@@ -224,6 +243,15 @@ class StandIn:
         stats["wall_s"] = float(time.perf_counter() - wall0)
         return HandRun(result, stats, code)
 
+    def _warm_up(self) -> None:
+        """Evaluates the plant's outputs and derivatives once before the loop (compiled
+        kernels compile on their first call: seconds that must not fall into a period)."""
+        c, h = self.context, self.pd.ports
+        for port in (h.finger_state, h.object_state, h.contacts):
+            port.Eval(port.get_system().GetMyContextFromRoot(c))
+        if c.num_continuous_states():
+            self.pd.diagram.EvalTimeDerivatives(c)
+
     def _trip(self, lcm, stats: dict) -> None:
         """The watchdog: zero torque, latched, announced in one more status."""
         t = self.context.get_time()
@@ -235,26 +263,38 @@ class StandIn:
                              "zero")
         stats["watchdog_t"] = t
 
-    def _lockstep(self, lcm, n: int, first, stats: dict) -> None:
+    def _no_controller(self) -> None:
+        if self.monitor.stop.signum is None:
+            raise HardwareError(f"no command on {COMMAND_CHANNEL} within {self.timing.wait:g} "
+                                "s: is the controller running on the same --lcm URL?",
+                                EXIT_RUN_FAILED)
+
+    def _lockstep(self, lcm, n: int, stats: dict) -> None:
+        """Period k: advance to t_k + δ with the previous command (the plant's step and the
+        status sample at t_k happen first, as in one diagram), publish the sample of t_k, apply
+        its answer from t_k + δ."""
         T, delay = self.timing.period, self.timing.compute_delay
-        latency, reply = [], first
+        latency = []
+        start_q = self.sampled()[:NUM_JOINTS]  # the sampler's reading at initialisation
         for k in range(n):
             t = k * T
+            if not self.advance(t + delay):
+                return
+            sent = time.perf_counter()
+            self.publish(lcm, t, self.sampled(), start_q if k == 0 else None)
+            reply = self._await(lcm, t, self.timing.wait if k == 0 else self.timing.timeout,
+                                "next")
+            if reply is None:
+                if k == 0:
+                    self._no_controller()
+                elif self.monitor.stop.signum is None:
+                    self._trip(lcm, stats)
+                return
             if k > 0:
-                sent = time.perf_counter()
-                self.publish(lcm, t)
-                reply = self._await(lcm, t, self.timing.timeout, "next")
-                if reply is None:
-                    if self.monitor.stop.signum is None:
-                        self._trip(lcm, stats)
-                    return
                 latency.append(reply[0] - sent)
-            if delay > 0 and not self.advance(t + delay):
-                return
             self.apply(reply[1])
-            if not self.advance((k + 1) * T):
-                return
             stats["periods"] = k + 1
+        self.advance(n * T)
         stats["round_trip_ms"] = percentiles(latency, 1e3)
 
     def _realtime(self, lcm, n: int, first, stats: dict) -> None:
@@ -262,17 +302,19 @@ class StandIn:
         self.apply(first[1])
         start = time.perf_counter()  # wall time of t = 0
         published = {0: start}
-        last_command = start
-        latency, jitter, misses, late, overruns = [], [], 0, 0, 0
+        last_command = last_publish = start
+        latency, intervals, misses, late, overruns = [], [], 0, 0, 0
         answered = {0}
         for k in range(n):
             if not self.advance((k + 1) * T):
                 return
             stats["periods"] = k + 1
-            due = start + (k + 1) * T
-            if time.perf_counter() > due:
-                overruns += 1  # the plant took longer than T of wall time for T simulated
-            # Commands until the period's wall deadline.
+            now = time.perf_counter()
+            scheduled = start + (k + 1) * T
+            if now > scheduled:
+                overruns += 1  # the plant took longer than its share of wall time: it slips
+            due = max(scheduled, now)
+            # Commands until the period's boundary: its wall time, or now if the plant is late.
             latest = None
             while True:
                 lcm.HandleSubscriptions(0)
@@ -295,18 +337,21 @@ class StandIn:
             if self.tripped_at is None:
                 if latest is not None:
                     self.apply(latest[1])
-                elif time.perf_counter() - last_command > self.timing.timeout:
+                elif now - last_command > self.timing.timeout:
                     self._trip(lcm, stats)
             if k + 1 < n:
-                now = time.perf_counter()
                 self.publish(lcm, (k + 1) * T)
+                now = time.perf_counter()
                 published[k + 1] = now
-                jitter.append(now - due)
+                intervals.append(now - last_publish)
+                last_publish = now
         stats.update({
             "deadline_misses": misses, "late_commands": late, "plant_overruns": overruns,
             "deadline_met_fraction": 1.0 - misses / max(n, 1),
+            "realtime_fraction": 1.0 - overruns / max(n, 1),
             "latency_ms": percentiles(latency, 1e3),
-            "publish_jitter_ms": percentiles(jitter, 1e3)})
+            "publish_interval_ms": percentiles(intervals, 1e3),
+            "jitter_ms": percentiles(np.abs(np.asarray(intervals) - T), 1e3)})
 
 
 def run_hand(s: Scenario, url: str, timing: Timing, progress: bool = False,
