@@ -91,6 +91,25 @@ def test_memq_controller_and_hand_reproduce_one_diagram(backend, damping):
         np.degrees(q_h[i, 3:].sum() - q_h[i, :3].sum()), abs=1e-9)
 
 
+def test_memq_realtime_holds_the_grasp():
+    """Realtime mode in one process (the plant here is slower than real time, so the schedule
+    slips: what is checked is the protocol and the physics, not the wall clock). Each command
+    applies one period after its status, a period later than in lockstep: the grasp must still
+    follow the one-diagram run closely (0.05 s of a gentle move)."""
+    s = _scenario("rolling", 0.05)
+    timing = Timing("realtime", 1e-3, s.digital.compute_delay, timeout=30.0).check()
+    run, (log, report, code) = _in_process(s, timing, "hand")
+    assert run.code == 0 and code == 0, (run.result.status_message, report)
+    st = run.stats
+    assert st["periods"] == 50 and st["latency_ms"]["n"] >= 40
+    ref = simulate(reference_scenario(s, timing), progress=False, hand_damping=True)
+    q_h, q_r = run.result.finger_state[-1, :6], ref.finger_state[-1, :6]
+    moved = np.abs(q_r - ref.finger_state[0, :6]).max()
+    # one extra period of delay on a 50-period move: measured 8 % of the motion
+    assert np.abs(q_h - q_r).max() < 0.1 * moved
+    assert run.result.contacts[-1, [0, 7]].min() > 1.0
+
+
 def test_digital_controller_is_the_diagram_sampler():
     """The controller side's encoder + velocity estimate + saturation give the numbers the
     diagram's EncoderSampler gives (proto-cube's digital loop, every part on)."""
@@ -282,3 +301,24 @@ def test_hil_proto_cube_lockstep(tmp_path):
     assert c["final_q_max_diff_rad"] < AGREE_RAD
     assert c["trajectory_q_max_diff_rad"] < AGREE_RAD
     assert c["status"] == {"hand": "ok", "reference": "ok"}
+
+
+def test_hil_paper_parallel_lockstep(tmp_path):
+    """`drake-pinch hil paper-parallel` (the hydroelastic hand, two processes over udpm on this
+    host) against the one-diagram run of the scenario sampled at 1 kHz: the same joint angles
+    along the run, the same φ2 − φ1 and normal forces at the end."""
+    p = subprocess.run([sys.executable, "-m", "drake_pinch.cli", "hil", "paper-parallel",
+                        "--mode", "lockstep", "--duration", "0.2", "--out", str(tmp_path)],
+                       capture_output=True, text=True, timeout=600,
+                       env=dict(os.environ, MPLBACKEND="Agg"))
+    assert p.returncode == 0, p.stderr
+    c = json.loads((tmp_path / "hil.json").read_text())
+    assert c["url"].startswith("udpm://") and c["damping"] == "hand"
+    assert c["status"] == {"hand": "ok", "reference": "ok"}
+    assert c["t_end"]["hand"] == pytest.approx(0.2) == c["t_end"]["reference"]
+    assert c["trajectory_q_max_diff_rad"] < AGREE_RAD
+    assert abs(c["phi2_minus_phi1_rad"]["diff"]) < AGREE_RAD
+    assert c["normal_force_N"]["max_diff"] < 1e-4
+    # the grasp holds: both tips press (f_d = 4 N; the start is 2 N per tip)
+    assert min(c["normal_force_N"]["hand"]) > 1.0
+    assert c["hand"]["round_trip_ms"]["n"] == 199
