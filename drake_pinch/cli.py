@@ -438,7 +438,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _hardware_setup(args, what: str):
     """(scenario, Timing, out folder) for hardware/control/hil, or an exit code."""
-    from .hardware import HardwareError, Timing
+    from .hardware import HardwareError, Timing, check_lcm_url
     from .hardware.hil import control_period
     from .scenario import ScenarioError, load_scenario, scenario_variant
 
@@ -452,6 +452,8 @@ def _hardware_setup(args, what: str):
         s = scenario_variant(s, changes, force=getattr(args, "force", False))
         timing = Timing(args.mode, control_period(s, args.period), s.digital.compute_delay,
                         args.timeout, args.wait).check()
+        if args.lcm is not None:  # before anything is built: fail fast
+            check_lcm_url(args.lcm)
     except (ScenarioError, ValueError, HardwareError) as e:
         return _fail(str(e))
     out = Path(args.out) if args.out else Path("runs") / \

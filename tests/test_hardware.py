@@ -159,6 +159,16 @@ def test_bad_url_is_one_line_exit_2(url, words, tmp_path):
     assert time.perf_counter() - t0 < 30  # fails fast: no wait for a hand
 
 
+@pytest.mark.parametrize("command, url", [("hardware", "garbage"), ("hil", "memq://"),
+                                          ("hil", "udpm://239.255.76.67:7667?bad=1")])
+def test_bad_url_other_commands(command, url, tmp_path):
+    p = subprocess.run([sys.executable, "-m", "drake_pinch.cli", command, "paper-parallel",
+                        "--lcm", url, "--out", str(tmp_path)], capture_output=True, text=True,
+                       timeout=60)
+    assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1, p.stderr
+    assert url in p.stderr
+
+
 def test_joint_count_mismatch_exit_2_before_any_command():
     """A hand reporting 7 joints: the controller refuses (exit 2) and never commands."""
     from drake import lcmt_iiwa_status
@@ -287,6 +297,40 @@ def test_killed_controller_trips_the_watchdog(tmp_path):
     assert utime == round(t_trip * 1e6)
     assert np.allclose(applied, -r.scenario.controller.k_v * x[6:], rtol=0, atol=1e-15)
     assert np.abs(seen[-2][2]).max() > 1e-3  # (it did apply torque before)
+
+
+def test_sigterm_stops_the_hand_and_the_controller_sees_it(tmp_path):
+    """SIGTERM to the hand mid-run: it saves its Result (status interrupted, exit 3); the
+    controller then finds the hand silent and exits 3."""
+    url = loopback_url()
+    common = ["paper-parallel", "--backend", "rolling", "--damping", "hand", "--duration", "5",
+              "--lcm", url, "--timeout", "1"]
+    hand = _cli("hardware", *common, "--no-progress", "--out", str(tmp_path / "hand"))
+    control = _cli("control", *common, "--out", str(tmp_path / "control"))
+    try:
+        from pydrake.lcm import DrakeLcm
+
+        lcm, seen = DrakeLcm(url), []
+        lcm.Subscribe(STATUS_CHANNEL, lambda data: seen.append(decode_status(data)[0]))
+        deadline = time.time() + 120
+        while time.time() < deadline and not (seen and seen[-1] > 30_000):
+            lcm.HandleSubscriptions(10)
+            assert hand.poll() is None and control.poll() is None
+        hand.send_signal(signal.SIGTERM)
+        _, hand_err = hand.communicate(timeout=60)
+        _, control_err = control.communicate(timeout=60)
+    finally:
+        for p in (hand, control):
+            if p.poll() is None:
+                p.kill()
+    assert hand.returncode == 3 and "interrupted" in hand_err, hand_err
+    from drake_pinch.result import Result
+
+    r = Result.load(tmp_path / "hand")
+    assert r.status == "interrupted" and 0.03 <= r.t[-1] < 5
+    assert control.returncode == 3 and "the hand is silent" in control_err, control_err
+    report = json.loads((tmp_path / "control" / "control.json").read_text())
+    assert report["updates"] >= 30
 
 
 @pytest.mark.slow

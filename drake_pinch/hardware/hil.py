@@ -71,6 +71,9 @@ def run_hil(s: Scenario, timing: Timing, out: Path, url: str | None = None,
     OUT/reference and OUT/hil.json; returns the comparison."""
     from .interface import check_lcm_url
 
+    if url is not None and url.startswith("memq:"):
+        raise HardwareError(f"--lcm {url!r}: memq:// lives in one process; hil runs two "
+                            "(give a udpm:// or tcpq:// URL, or leave --lcm out)")
     url = check_lcm_url(url or loopback_url())
     damping = check_damping(s, damping)
     out.mkdir(parents=True, exist_ok=True)
