@@ -179,6 +179,7 @@ def format_realtime(h: dict) -> str:
     r, j = h["latency_ms"], h["jitter_ms"]
     pct = (lambda p: "-" if not p["n"] else f"{p['p50']:.3f}/{p['p99']:.3f}")  # noqa: E731
     return (f"  deadline met in {100 * h['deadline_met_fraction']:.2f} % of {h['periods']} "
-            f"periods ({h['deadline_misses']} missed); plant in real time in "
-            f"{100 * h['realtime_fraction']:.2f} % ({h['plant_overruns']} overruns); latency "
+            f"periods ({h['deadline_misses']} missed); plant step within T in "
+            f"{100 * h['realtime_fraction']:.2f} % ({h['plant_overruns']} overruns, "
+            f"{h['periods_behind']} periods behind schedule); latency "
             f"p50/p99 {pct(r)} ms; jitter p50/p99 {pct(j)} ms")

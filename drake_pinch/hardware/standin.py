@@ -12,8 +12,8 @@ Each control period T at t_k = kT the hand publishes its status; then
   cycle as the digital loop in one diagram (drake_pinch.digital with sample_period = T).
 - realtime: it advances to t_{k+1} with the command it has, paced by the wall clock (t = 0 is
   when the first command came); a command that has arrived by the period's boundary (the wall
-  time of t_{k+1}, or the end of the plant's step when the plant is slower than real time:
-  the schedule then slips, counted as a plant overrun) applies from t_{k+1}; one that has not
+  time of t_{k+1}, or the end of the plant's step when the plant is behind: the schedule then
+  slips; a step longer than T is a plant overrun) applies from t_{k+1}; one that has not
   is a deadline miss (the previous command is held). Latency is the wall time from publishing
   a status to the hand reading its answer (which it does between plant steps).
 
@@ -305,14 +305,18 @@ class StandIn:
         last_command = last_publish = start
         latency, intervals, misses, late, overruns = [], [], 0, 0, 0
         answered = {0}
+        behind = 0
         for k in range(n):
+            began = time.perf_counter()
             if not self.advance((k + 1) * T):
                 return
             stats["periods"] = k + 1
             now = time.perf_counter()
             scheduled = start + (k + 1) * T
+            if now - began > T:
+                overruns += 1  # the plant's step took longer than the period itself
             if now > scheduled:
-                overruns += 1  # the plant took longer than its share of wall time: it slips
+                behind += 1  # the schedule has slipped (after overruns, until it catches up)
             due = max(scheduled, now)
             # Commands until the period's boundary: its wall time, or now if the plant is late.
             latest = None
@@ -348,7 +352,7 @@ class StandIn:
         stats.update({
             "deadline_misses": misses, "late_commands": late, "plant_overruns": overruns,
             "deadline_met_fraction": 1.0 - misses / max(n, 1),
-            "realtime_fraction": 1.0 - overruns / max(n, 1),
+            "realtime_fraction": 1.0 - overruns / max(n, 1), "periods_behind": behind,
             "latency_ms": percentiles(latency, 1e3),
             "publish_interval_ms": percentiles(intervals, 1e3),
             "jitter_ms": percentiles(np.abs(np.asarray(intervals) - T), 1e3)})
