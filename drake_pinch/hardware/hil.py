@@ -3,8 +3,9 @@ the same scenario simulated in one diagram (docs/hardware.md).
 
 Transport: ``udpm://239.255.76.67:PORT?ttl=0``, multicast that stays on this host (ttl 0),
 with a UDP port free at the start so that two runs side by side do not hear each other.
-It needs no relay process (``tcpq://`` would need an LCM TCP relay, and none ships with the
-dependencies); where multicast has no route, the URL check says so and how to add one.
+It needs no relay process (``tcpq://`` needs an LCM TCP relay: LCM's Java TCPService, not a
+dependency here, docs/hardware.md); where multicast has no route, the URL check says so and how
+to add one.
 
 The reference is the scenario with the digital loop sampled at the control period
 (``digital.sample_period`` = T, ``compute_delay`` as in the scenario): the read-compute-write
