@@ -183,8 +183,8 @@ def _probe_multicast(url: str, group: str, port: int, ttl: int) -> None:
     except OSError as e:
         raise HardwareError(
             f"--lcm {url!r}: multicast to {group} does not work on this host "
-            f"({e.strerror or e}); a route for it is needed, e.g. 'ip route add 224.0.0.0/4 "
-            "dev lo' (as root), or use memq:// in one process") from None
+            f"({e.strerror or e}); on one host, as root: 'ip link set lo multicast on' and "
+            "'ip route add 224.0.0.0/4 dev lo'; or memq:// in one process") from None
 
 
 def open_lcm(url: str):
