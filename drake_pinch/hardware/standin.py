@@ -178,7 +178,7 @@ class StandIn:
         got, self.inbox = self.inbox, []
         return [(w, *decode_command(d)) for w, d in got]
 
-    def _await(self, lcm, t: float, limit: float, what: str):
+    def _await(self, lcm, t: float, limit: float):
         """Waits (re-publishing the status of t) for the command answering t; returns
         (wall time, torque), or None after `limit` wall seconds."""
         want = utime_of(t)
@@ -212,7 +212,7 @@ class StandIn:
                     self._lockstep(lcm, n, stats)
                 else:
                     self.publish(lcm, 0.0)
-                    first = self._await(lcm, 0.0, self.timing.wait, "first")
+                    first = self._await(lcm, 0.0, self.timing.wait)
                     if first is None:
                         self._no_controller()
                     else:
@@ -282,8 +282,7 @@ class StandIn:
                 return
             sent = time.perf_counter()
             self.publish(lcm, t, self.sampled(), start_q if k == 0 else None)
-            reply = self._await(lcm, t, self.timing.wait if k == 0 else self.timing.timeout,
-                                "next")
+            reply = self._await(lcm, t, self.timing.wait if k == 0 else self.timing.timeout)
             if reply is None:
                 if k == 0:
                     self._no_controller()
