@@ -115,10 +115,16 @@ def add_digital_loop(builder, scenario, finger_state_port, torque_port):
 
     Returns:
         (the port the controller's finger_state input reads, the port the plant's torque input
-        reads); the two given ports unchanged when every part is off.
+        reads); the two given ports unchanged when every part is off. The prototype's DC
+        motors (``hand.drive.motor``, drake_pinch.drive) come last, after the saturation.
     """
+    from .drive import add_motors, motor_active
+
     d = scenario.digital
     if not digital_active(d):
+        if motor_active(scenario):
+            return finger_state_port, add_motors(builder, scenario, finger_state_port,
+                                                 torque_port)
         return finger_state_port, torque_port
     measured, applied = finger_state_port, torque_port
     if d.sample_period > 0 or d.encoder_resolution_deg > 0:
@@ -139,4 +145,6 @@ def add_digital_loop(builder, scenario, finger_state_port, torque_port):
         sat.set_name("motor_saturation")
         builder.Connect(applied, sat.get_input_port())
         applied = sat.get_output_port()
+    if motor_active(scenario):  # the prototype's DC motors (hand.drive.motor)
+        applied = add_motors(builder, scenario, measured, applied)
     return measured, applied

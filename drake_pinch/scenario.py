@@ -63,6 +63,18 @@ class Tips:
     # Rolling backend, eq. (7): f = k Δx² + ξ Δẋ.
     stiffness: float = 5e4  # k, N/m²
     damping: float = 3.0  # ξ, N s/m
+    # Prototype only: "hydroelastic" (compliant-hydroelastic spheres, above) or "deformable":
+    # Drake's DeformableModel (FEM, linear tetrahedra) fixed to link 3, which has tangential
+    # compliance (drake_pinch.backends.prototype; docs/section7.md, "Deformable tips").
+    model: str = "hydroelastic"
+    fem_youngs_modulus: float = 1e5  # Pa, a soft silicone (Shore ~00-50 to ~10A: 0.05-0.5 MPa)
+    fem_poissons_ratio: float = 0.45  # nearly incompressible rubber (< 0.5)
+    fem_mass_density: float = 1100.0  # kg/m³, silicone rubber
+    fem_stiffness_damping: float = 0.005  # s, Rayleigh stiffness damping (Drake's example 0.05)
+    fem_resolution_hint: float = 0.01  # m: 129 vertices on the r = 15 mm sphere
+    # Vertices within this fraction of r from the centre are fixed to link 3 (a rigid core;
+    # on the 129-vertex mesh: the centre and the shells at 0.25, 0.35 and 0.5 r).
+    fem_core_fraction: float = 0.52
 
 
 @dataclass
@@ -202,6 +214,45 @@ def _config_values(value):
 
 
 @dataclass
+class Motor:
+    """``hand.drive.motor``: each flexion joint's DC motor, electrically (drake_pinch.drive).
+
+    The controller's joint torque τ becomes an armature voltage V = R τ/(N k_t) (+ k_e N q̇ of
+    the measured joint speed with ``back_emf_compensation``), clipped to ±``voltage_limit``;
+    the delivered joint torque is N k_t i with i = (V - k_e N q̇)/R (the true speed; the
+    armature inductance is left out: L/R of a motor of this class is ~0.1 ms, below the 1 ms
+    loop). k_e = k_t = nominal_voltage / no_load_speed. Off by default (an ideal torque source).
+    """
+
+    enabled: bool = False
+    # V at which Table IV's 9550 rpm is the no-load speed. Assumed: the paper's 10 V limit.
+    nominal_voltage: float = 10.0
+    no_load_speed_rpm: float = 9550.0  # Table IV "maximum speed", read as the no-load speed
+    # Ω. Derived: Table IV's "257" read as the stall torque 0.257 N m at the nominal voltage,
+    # R = V k_t / τ_stall = 10 V x 0.0100 N m/A / 0.257 N m.
+    armature_resistance: float = 0.389
+    voltage_limit: float = 10.0  # V, Section 7 (Fig. 23: "the limit of 10 V")
+    back_emf_compensation: bool = True  # the command adds k_e N q̇ of the measured speed
+
+
+@dataclass
+class Drive:
+    """``hand.drive``: the drive train of all four joints of each finger (docs/section7.md,
+    "The drive train"). Every part is off by default (the values the ablation uses, and their
+    sources, are in docs/scenarios.md)."""
+
+    # kg m² of the motor's rotor; the plant adds gear_ratio² x this to each joint's mass-matrix
+    # diagonal (Drake's JointActuator rotor inertia and gear ratio). 0: none.
+    rotor_inertia: float = 0.0
+    joint_viscous: float = 0.0  # N m s/rad at the joint (Drake's joint damping, implicit)
+    # N m at the joint: Coulomb friction, a saturated viscous law solved by SAP (an actuator
+    # per joint, PD with kd = joint_coulomb / coulomb_speed and effort limit joint_coulomb).
+    joint_coulomb: float = 0.0
+    coulomb_speed: float = 1e-3  # rad/s below which the Coulomb friction is viscous
+    motor: Motor = field(default_factory=Motor)
+
+
+@dataclass
 class Hand:
     """The prototype hand of Section 7 (backend ``prototype``; the planar backends ignore it).
 
@@ -247,6 +298,7 @@ class Hand:
     joint1_gains_at_motor: bool = True
     gear_ratio: float = 5.4  # Table IV
     object_resolution_hint: float = 0.004  # m, rigid sphere / mesh tessellation
+    drive: Drive = field(default_factory=Drive)  # friction, rotor, motor
 
 
 @dataclass
@@ -876,6 +928,51 @@ def _validate_hand_and_digital(s: Scenario) -> None:
         if getattr(d, name) and d.sample_period <= 0:
             raise ScenarioError(
                 f"digital.{name} needs a sampled controller: set digital.sample_period > 0")
+    _validate_drive(h.drive)
+    _validate_tip_model(s)
+
+
+TIP_MODELS = ("hydroelastic", "deformable")
+
+
+def _validate_tip_model(s: Scenario) -> None:
+    t = s.tips
+    if t.model not in TIP_MODELS:
+        raise ScenarioError(f"tips.model '{printable(str(t.model))}' is not one of "
+                            f"{', '.join(TIP_MODELS)}")
+    if t.model != "deformable":
+        return
+    if s.simulation.backend != "prototype":
+        raise ScenarioError("tips.model 'deformable' needs simulation.backend 'prototype'")
+    pc = s.simulation.plant
+    if not pc.time_step > 0 or pc.discrete_contact_approximation not in ("sap", "lagged",
+                                                                         "similar"):
+        raise ScenarioError(
+            "tips.model 'deformable' needs a discrete plant with SAP: simulation.plant."
+            "time_step > 0 and discrete_contact_approximation 'sap', 'lagged' or 'similar'")
+    for name in ("fem_youngs_modulus", "fem_mass_density", "fem_resolution_hint",
+                 "fem_core_fraction"):
+        _positive(getattr(t, name), f"tips.{name}")
+    if not 0 <= t.fem_poissons_ratio < 0.5:
+        raise ScenarioError(
+            f"tips.fem_poissons_ratio must be in [0, 0.5), got {t.fem_poissons_ratio!r}")
+    if not 0 <= t.fem_stiffness_damping:
+        raise ScenarioError(f"tips.fem_stiffness_damping must be >= 0, got "
+                            f"{t.fem_stiffness_damping!r}")
+    if not t.fem_core_fraction < 1:
+        raise ScenarioError(f"tips.fem_core_fraction must be < 1 (a fraction of tips.radius), "
+                            f"got {t.fem_core_fraction!r}")
+
+
+def _validate_drive(dr: Drive) -> None:
+    for name in ("rotor_inertia", "joint_viscous", "joint_coulomb"):
+        v = getattr(dr, name)
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+            raise ScenarioError(f"hand.drive.{name} must be a number >= 0, got {v!r}")
+    _positive(dr.coulomb_speed, "hand.drive.coulomb_speed")
+    for name in ("nominal_voltage", "no_load_speed_rpm", "armature_resistance",
+                 "voltage_limit"):
+        _positive(getattr(dr.motor, name), f"hand.drive.motor.{name}")
 
 
 def _check_settle(st: Settle) -> None:

@@ -37,8 +37,9 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlant, ContactResults
 from pydrake.multibody.tree import PdControllerGains
 from pydrake.systems.framework import LeafSystem
-from pydrake.systems.primitives import MatrixGain
+from pydrake.systems.primitives import ConstantVectorSource, MatrixGain
 
+from ..drive import back_emf_damping
 from ..models import MODELS_DIR, PACKAGE
 from ..profiles import profile_for
 from ..proto_models import prototype_sources
@@ -240,6 +241,25 @@ class ProtoObserver(LeafSystem):
             b3 = i * CONTACT3D_SIZE
             spatial[b3: b3 + 3] = c_W
             spatial[b3 + 6: b3 + 9] = F
+        for k in range(results.num_deformable_contacts()):  # tips.model "deformable"
+            info = results.deformable_contact_info(k)
+            id_A, id_B = info.id_A().get_value(), info.id_B().get_value()
+            other = id_B if id_A == self._obj_id else id_A
+            if self._obj_id not in (id_A, id_B) or other not in self._tip_ids:
+                continue
+            i = self._tip_ids.index(other)
+            F = info.F_Ac_W().translational().tolist()  # on A's body, at the mesh centroid
+            if id_A != self._obj_id:
+                F = [-F[0], -F[1], -F[2]]
+            c_W = info.contact_mesh().centroid().tolist()
+            F_P = _mtv(R_WP, F)
+            c_P = _mtv(R_WP, (c_W[0] - p_WP[0], c_W[1] - p_WP[1], c_W[2] - p_WP[2]))
+            n2 = n2s[i]
+            base = i * CONTACT_SIZE
+            planar[base: base + 4] = [F_P[0] * n2[0] + F_P[1] * n2[1],
+                                      -F_P[0] * n2[1] + F_P[1] * n2[0], c_P[0], c_P[1]]
+            spatial[i * CONTACT3D_SIZE: i * CONTACT3D_SIZE + 3] = c_W
+            spatial[i * CONTACT3D_SIZE + 6: i * CONTACT3D_SIZE + 9] = F
         out = (obj, pose, planar, spatial)
         self._memo = (key, out)
         return out
@@ -265,7 +285,8 @@ class PrototypeBackend(HydroelasticBackend):
         if not s.hand.gravity:
             plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
         X_WP = plane_pose(s)
-        sources = prototype_sources(s)
+        self._deformable = s.tips.model == "deformable"
+        sources = prototype_sources(s, "none" if self._deformable else "rings")
         fingers = []
         for i, x in enumerate((0.0, s.fingers.spacing)):
             (inst,) = _load(plant, sources["finger"], f"finger{i + 1}")
@@ -274,7 +295,8 @@ class PrototypeBackend(HydroelasticBackend):
             fingers.append(inst)
         (obj_inst,) = _load(plant, sources["object"], "")
         obj_body = plant.GetBodyByName("object", obj_inst)
-        kd = s.controller.k_v if self.implicit_damping else 0.0
+        # The motors' back-EMF damping (hand.drive.motor) is the plant's too (drake_pinch.drive).
+        kd = (s.controller.k_v if self.implicit_damping else 0.0) + back_emf_damping(s)
         # Joint 1's PD at the joint; gains read at the motor shaft are reflected by N².
         n2 = s.hand.gear_ratio**2 if s.hand.joint1_gains_at_motor else 1.0
         for inst in fingers:
@@ -283,6 +305,9 @@ class PrototypeBackend(HydroelasticBackend):
             for j in (2, 3, 4):
                 plant.GetJointActuatorByName(f"joint{j}", inst).set_controller_gains(
                     PdControllerGains(p=0.0, d=kd))
+        _add_drive_train(plant, fingers, s)
+        if self._deformable:
+            self._fem_tips = _add_deformable_tips(plant, fingers, s)
         plant.Finalize()
         # The six controller torques [u1; u2] into the eight actuators (joint 1 gets none: its
         # PD is the plant's).
@@ -295,6 +320,7 @@ class PrototypeBackend(HydroelasticBackend):
         select.set_name("joints_2_to_4")
         builder.Connect(select.get_output_port(), plant.get_actuation_input_port())
         tip_bodies = self._connect_pd_and_find_contacts(builder, plant, fingers, obj_body)
+        self._tip_bodies = tip_bodies
         scene_graph.collision_filter_manager().Apply(
             CollisionFilterDeclaration().ExcludeWithin(GeometrySet(self._tip_geoms)))
         obs = builder.AddSystem(ProtoObserver(self, plant, fingers, obj_body, tip_bodies,
@@ -320,10 +346,51 @@ class PrototypeBackend(HydroelasticBackend):
         )
         return self.ports
 
+    def _connect_pd_and_find_contacts(self, builder, plant, fingers, obj_body) -> list:
+        tip_bodies = [plant.GetBodyByName("link3", m) for m in fingers]
+        if not self._deformable:
+            return super()._connect_pd_and_find_contacts(builder, plant, fingers, obj_body)
+        for inst in fingers:  # as the hydroelastic backend's, with the FEM tips' geometries
+            size = plant.get_desired_state_input_port(inst).size()
+            zero = builder.AddSystem(ConstantVectorSource(np.zeros(size)))
+            builder.Connect(zero.get_output_port(), plant.get_desired_state_input_port(inst))
+        dm = plant.deformable_model()
+        self._tip_geoms = [dm.GetGeometryId(b) for b, _ in self._fem_tips]
+        self._obj_geom = plant.GetCollisionGeometriesForBody(obj_body)[0]
+        return tip_bodies
+
+    def _hertz_forces(self, root_context) -> tuple[float, float]:
+        """Each FEM tip's Hertz force (_hertz_depth inverted) at its geometric overlap with the
+        object in the current pose."""
+        s = self.scenario
+        plant = self._plant
+        ctx = plant.GetMyContextFromRoot(root_context)
+        X_OW = plant.EvalBodyPoseInWorld(ctx, self._obj_body).inverse()
+        geometry = _Geometry(s.object)
+        R_object = s.object.radius if s.object.shape == "sphere" else math.inf
+        forces = []
+        for link3 in self._tip_bodies:
+            p_WT = plant.EvalBodyPoseInWorld(ctx, link3).multiply(
+                np.array([0.0, s.fingers.lengths[2], 0.0]))
+            d, _ = geometry.query(*X_OW.multiply(p_WT).tolist())
+            delta = max(0.0, s.tips.radius - d)
+            unit = _hertz_depth(s, 1.0, R_object)  # δ at 1 N; F ∝ δ^(3/2)
+            forces.append((delta / unit) ** 1.5)
+        return tuple(forces)
+
+    def nominal_depth(self, force: float) -> float:
+        if self.scenario.tips.model != "deformable":
+            return super().nominal_depth(force)
+        return _hertz_depth(self.scenario, force, math.inf)
+
     def add_observers(self, builder, sources) -> dict:
         p = self.ports
-        return {"contacts_3d": p.contacts_3d, "object_pose_3d": p.object_pose_3d,
-                "held_joints": p.held_joints}
+        out = {"contacts_3d": p.contacts_3d, "object_pose_3d": p.object_pose_3d,
+               "held_joints": p.held_joints}
+        if builder.HasSubsystemNamed("dc_motors"):  # hand.drive.motor: V per driven joint
+            out["motor_voltage"] = builder.GetSubsystemByName("dc_motors").GetOutputPort(
+                "voltage")
+        return out
 
     def set_state(self, root_context, q, v, xo, vo) -> None:
         plant = self._plant
@@ -342,11 +409,93 @@ class PrototypeBackend(HydroelasticBackend):
         v_W = R_WP.matrix() @ np.array([vo[0], vo[1], 0.0])
         v_Wo = v_W - np.cross(w_W, R_WO.matrix() @ self._obj_body.default_com())
         plant.SetFreeBodySpatialVelocity(ctx, self._obj_body, SpatialVelocity(w_W, v_Wo))
+        if self._deformable:  # each FEM tip undeformed, where its link 3 puts it, at rest
+            dm = plant.deformable_model()
+            for (body_id, X_BA), link3 in zip(self._fem_tips, self._tip_bodies):
+                X_WA = plant.EvalBodyPoseInWorld(ctx, link3) @ X_BA
+                p_A = dm.GetReferencePositions(body_id).reshape(-1, 3)
+                p_W = p_A @ X_WA.rotation().matrix().T + X_WA.translation()
+                dm.SetPositions(ctx, body_id, np.asfortranarray(p_W.T))  # 3 x N
+                dm.SetVelocities(ctx, body_id, np.zeros((3, len(p_W)), order="F"))
 
     def static_normal_forces(self, root_context, q, xo) -> tuple[float, float]:
         self.set_state(root_context, q, np.zeros(6), xo, np.zeros(3))
+        if self._deformable:
+            return self._hertz_forces(root_context)
         return tip_normal_forces(self._scene_graph, root_context, self._obj_geom,
                                  self._tip_geoms, self._X_WP.rotation().inverse().matrix())
+
+
+def _hertz_depth(s, force: float, R_object: float) -> float:
+    """Hertz's approach δ of an elastic sphere (tips.radius, E, ν) pressed with `force` on a
+    rigid sphere of radius R_object (math.inf: a face): F = 4/3 E* √R* δ^(3/2), E* = E/(1-ν²),
+    1/R* = 1/r + 1/R_object. The FEM tips' stand-in for the initial-state solver."""
+    t = s.tips
+    E_star = t.fem_youngs_modulus / (1 - t.fem_poissons_ratio**2)
+    R_star = 1.0 / (1.0 / t.radius + 1.0 / R_object)
+    return (3 * force / (4 * E_star * math.sqrt(R_star))) ** (2 / 3)
+
+
+def _add_deformable_tips(plant, fingers, s) -> list:
+    """tips.model "deformable": one FEM sphere (tips.radius, tips.fem_*) per finger, registered
+    with Drake's DeformableModel and fixed to link 3 at the tip centre by the vertices of its
+    core (tips.fem_core_fraction); returns [(DeformableBodyId, X_BA)], X_BA the pose of the
+    body's reference mesh (centred at its origin) in link 3."""
+    from pydrake.geometry import (
+        AddContactMaterial,
+        GeometryInstance,
+        IllustrationProperties,
+        ProximityProperties,
+        Rgba,
+        Sphere,
+    )
+    from pydrake.multibody.fem import DeformableBodyConfig
+    from pydrake.multibody.plant import CoulombFriction
+
+    t = s.tips
+    config = DeformableBodyConfig()
+    config.set_youngs_modulus(t.fem_youngs_modulus)
+    config.set_poissons_ratio(t.fem_poissons_ratio)
+    config.set_mass_density(t.fem_mass_density)
+    config.set_stiffness_damping_coefficient(t.fem_stiffness_damping)
+    proximity = ProximityProperties()
+    AddContactMaterial(friction=CoulombFriction(t.friction, t.friction), properties=proximity)
+    illustration = IllustrationProperties()
+    illustration.AddProperty("phong", "diffuse", Rgba(0.95, 0.55, 0.2, 0.85))
+    dm = plant.mutable_deformable_model()
+    X_BA = RigidTransform([0.0, float(s.fingers.lengths[2]), 0.0])
+    out = []
+    for i, inst in enumerate(fingers):
+        geometry = GeometryInstance(RigidTransform(), Sphere(t.radius), f"fem_tip{i + 1}")
+        geometry.set_proximity_properties(proximity)
+        geometry.set_illustration_properties(illustration)
+        body_id = dm.RegisterDeformableBody(geometry, config, t.fem_resolution_hint)
+        dm.AddFixedConstraint(body_id, plant.GetBodyByName("link3", inst), X_BA,
+                              Sphere(t.fem_core_fraction * t.radius), X_BA)
+        out.append((body_id, X_BA))
+    return out
+
+
+def _add_drive_train(plant, fingers, s) -> None:
+    """hand.drive's mechanical parts on all four joints of each finger (drake_pinch.drive):
+    joint damping, a Coulomb-friction actuator per joint, the rotor inertia and gear ratio on
+    every actuator of a joint (the plant takes one actuator's reflected inertia per joint)."""
+    dr = s.hand.drive
+    for inst in fingers:
+        for j in (1, 2, 3, 4):
+            joint = plant.GetJointByName(f"joint{j}", inst)
+            actuators = [plant.GetJointActuatorByName(f"joint{j}", inst)]
+            if dr.joint_viscous > 0:
+                joint.set_default_damping(dr.joint_viscous)
+            if dr.joint_coulomb > 0:
+                friction = plant.AddJointActuator(f"joint{j}_friction", joint, dr.joint_coulomb)
+                friction.set_controller_gains(
+                    PdControllerGains(p=0.0, d=dr.joint_coulomb / dr.coulomb_speed))
+                actuators.append(friction)
+            if dr.rotor_inertia > 0:
+                for act in actuators:
+                    act.set_default_rotor_inertia(dr.rotor_inertia)
+                    act.set_default_gear_ratio(s.hand.gear_ratio)
 
 
 def _load(plant, source: str, prefix: str):
