@@ -113,7 +113,9 @@ _TIP_RINGS = """
         <geometry><mesh><uri>{tip_uri}</uri></mesh></geometry>"""
 _TIP_SPHERE = """
         <geometry><sphere><radius>{r:.6g}</radius></sphere></geometry>"""
-TIP_SHAPES = ("rings", "sphere")
+# "none": no tip geometry on link 3 (the deformable tips of tips.model "deformable" are
+# the plant's DeformableModel bodies, drake_pinch.backends.prototype).
+TIP_SHAPES = ("rings", "sphere", "none")
 TIP_MESH = "tip.vtk"
 
 _JOINT = """    <joint name="joint{j}" type="revolute">
@@ -145,7 +147,8 @@ def tip_vtk(s) -> str:
 
 def finger_sdf(s, tip_shape: str = "rings", tip_uri: str = TIP_MESH) -> str:
     """The finger's SDFormat. tip_shape "rings": the tip is tip_vtk(s) at `tip_uri` (relative
-    to the SDFormat file); "sphere": Drake's sphere mesh at tips.resolution_hint."""
+    to the SDFormat file); "sphere": Drake's sphere mesh at tips.resolution_hint; "none": no tip
+    geometry (the deformable tips)."""
     if tip_shape not in TIP_SHAPES:
         raise ValueError(f"tip_shape '{tip_shape}' is not one of {TIP_SHAPES}")
     f, t, h = s.fingers, s.tips, s.hand
@@ -157,6 +160,8 @@ def finger_sdf(s, tip_shape: str = "rings", tip_uri: str = TIP_MESH) -> str:
         tip = "" if j < 3 else _TIP.format(L=L, r=t.radius, E=t.hydroelastic_modulus,
                                            hint=t.resolution_hint, tau=t.relaxation_time,
                                            mu=t.friction, geometry=geometry)
+        if tip_shape == "none":
+            tip = ""  # the deformable tip has its own illustration
         links.append(_LINK.format(j=j, y0=y0, com=c, half=L / 2, L=L, w=w, m=m, Ixx=Ixx,
                                   Iyy=Iyy, tip=tip))
         joints.append(_JOINT.format(j=j + 1, k=j, parent="hub" if j == 1 else f"link{j - 1}"))

@@ -58,6 +58,19 @@ GAMMAS = (0.0, 45.0, 90.0)
 TRANSITIONS = {"cube-90to0": ("cube", 90.0, 0.0), "sphere-45to90": ("sphere", 45.0, 90.0)}
 # The ablation: what is switched off. "full" is the presets as they are.
 VARIANTS = ("full", "no_gravity", "ideal_loop", "no_gravity_ideal_loop")
+# Ablation rows that switch one physical setting on: {variant: {dotted scenario path: value}}
+# (the values and their sources: docs/scenarios.md, "The prototype's drive train and tips").
+VARIANT_CHANGES = {
+    "rotor_inertia": {"hand.drive.rotor_inertia": 1.0e-6},
+    "joint_friction": {"hand.drive.joint_coulomb": 2.0e-4, "hand.drive.joint_viscous": 1.0e-3},
+    "motor": {"hand.drive.motor.enabled": True},
+    "motor_no_emf_compensation": {"hand.drive.motor.enabled": True,
+                                  "hand.drive.motor.back_emf_compensation": False},
+    "drive_train": {"hand.drive.rotor_inertia": 1.0e-6, "hand.drive.joint_coulomb": 2.0e-4,
+                    "hand.drive.joint_viscous": 1.0e-3, "hand.drive.motor.enabled": True},
+    "deformable_tips": {"tips.model": "deformable"},
+}
+VARIANTS = VARIANTS + tuple(VARIANT_CHANGES)
 
 
 def case_scenario(obj: str, gamma_from: float, gamma_to: float | None = None,
@@ -65,7 +78,7 @@ def case_scenario(obj: str, gamma_from: float, gamma_to: float | None = None,
     """The Scenario of one case: a constant γ_s (gamma_to None) or the transition
     gamma_from → gamma_to at t0 = 2 s with rate 10/s (the paper's Section 6 shape, used for
     Figs. 24-26); the start 10° from γ_s(0)."""
-    from .scenario import load_scenario, validate
+    from .scenario import load_scenario, set_field, validate
 
     s = load_scenario(OBJECTS[obj])
     g = s.controller.gamma
@@ -81,6 +94,8 @@ def case_scenario(obj: str, gamma_from: float, gamma_to: float | None = None,
         d = s.digital
         d.sample_period, d.encoder_resolution_deg, d.velocity_estimate = 0.0, 0.0, False
         d.torque_limit, d.noise_deg = 0.0, 0.0
+    for path, value in VARIANT_CHANGES.get(variant, {}).items():
+        set_field(s, path, value)
     s.simulation.duration, s.simulation.progress = duration, False
     suffix = "" if variant == "full" else f"-{variant}"
     name = f"{obj}-{gamma_from:g}" if gamma_to is None else f"{obj}-{gamma_from:g}to{gamma_to:g}"
