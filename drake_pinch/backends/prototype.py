@@ -15,6 +15,12 @@ controller's damping -k_v q̇ on joints 2-4 is implicit in the same way, unless 
 estimates the velocities (``digital.velocity_estimate``): the hardware damps with the estimate,
 so the full eq. (11) torque then goes through the loop and the plant adds no damping.
 
+Drive train and tips. ``hand.drive`` adds joint friction, reflected rotor inertia and the DC
+motors' back-EMF damping to the plant (drake_pinch.drive; all off by default). With
+``tips.model: deformable`` each tip is a FEM sphere of Drake's DeformableModel fixed to link 3
+instead of the compliant-hydroelastic mesh (SAP only); the observer then reads the tips' forces
+from the deformable contact results, and the initial-state solver uses Hertz's law.
+
 Ports. The planar ports of the contract are the grasp-plane projections: finger_state holds
 joints 2-4, object_state the object's COM and yaw in {P}, contacts the Section 4 quantities from
 the in-plane components of the contact force and of the object's inward normal (the out-of-plane
