@@ -86,7 +86,7 @@ def test_coulomb_friction_above_the_shaping_torque_holds_the_start():
     """With 2.7 mN m of Coulomb friction per joint (the no-load friction of a motor of this
     class behind the gear, docs/scenarios.md) the controller's shaping torque cannot move the
     fingers: φ2 - φ1 stays at its start 10° from γ_s while the object stays held (without
-    friction it closes 5° of the 10° in 0.5 s, docs/section7.md)."""
+    friction the fingers close 5.5° of the 10° in the first 0.5 s)."""
     s = _short(load_scenario("proto-cube"), 0.3)
     s.hand.drive.joint_coulomb = 2.7e-3
     r = simulate(validate(s))
