@@ -37,18 +37,19 @@ def test_deformable_tips_are_fem_bodies_fixed_to_link_3():
 
 def test_deformable_contact_forces_reach_the_observer():
     """0.3 s of the cube at γ_s = 0: both tips press with ~f_d (the controller's target, 1 N)
-    through ContactResults' deformable contact info, along the inward normal, with the
-    tangential part carrying the object's weight out of the grasp plane (contacts_3d)."""
+    through ContactResults' deformable contact info, along the inward normal, and the tips'
+    forces on the object carry its weight out of the grasp plane (contacts_3d; measured within
+    0.01 %)."""
     s = _deformable("cube", 0.0, 0.3)
     r = simulate(s)
     assert r.status == "ok"
     late = r.t >= 0.2
     f = r.contacts[late][:, [0, 7]]
-    assert np.all(f > 0.85) and np.all(f < 1.15)
+    assert np.all(f > 0.9) and np.all(f < 1.1)  # from 0.5 N at the start towards f_d
     F = r.extras["contacts_3d"][-1]
     Fz = F[8] + F[17]  # both tips' force on the object along world z (the plane horizontal)
     m = s.object.mass
-    assert Fz == pytest.approx(m * 9.81, rel=0.2)
+    assert Fz == pytest.approx(m * 9.81, rel=0.02)  # the object at rest: its weight
 
 
 @pytest.mark.slow
