@@ -55,6 +55,18 @@ def _realtime_rate(text: str) -> float:
     return value
 
 
+def _nonnegative_seconds(text: str) -> float:
+    """A finite number of seconds >= 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value >= 0):
+        raise argparse.ArgumentTypeError(f"must be a finite number of seconds >= 0, got "
+                                         f"{text!r}")
+    return value
+
+
 def _port(text: str) -> int:
     """A TCP port in 1-65535 that can be opened on localhost now (Meshcat opens it later)."""
     try:
@@ -295,7 +307,16 @@ def _description() -> str:
 def cmd_sweep(args) -> int:
     import os
 
-    from .sweep import EngineError, SpecError, load_spec, study_spec, sweep
+    from .sweep import (
+        NO_WORKERS_TIMEOUT_S,
+        EngineError,
+        OutInUse,
+        RunLost,
+        SpecError,
+        load_spec,
+        study_spec,
+        sweep,
+    )
 
     if bool(args.spec) == bool(args.study):
         return _fail("give a SPEC file or --study NAME (one of them)")
@@ -312,9 +333,13 @@ def cmd_sweep(args) -> int:
     _stop_signals_interrupt()
     try:
         outcome = sweep(spec, out, engine=args.engine, jobs=jobs, scheduler=args.scheduler,
-                        resume=args.resume, keep_runs=args.keep_runs)
-    except (SpecError, EngineError) as e:
+                        resume=args.resume, keep_runs=args.keep_runs,
+                        worker_timeout=NO_WORKERS_TIMEOUT_S if args.worker_timeout is None
+                        else args.worker_timeout)
+    except (SpecError, EngineError, OutInUse) as e:
         return _fail(str(e))
+    except RunLost as e:
+        return _fail(str(e), EXIT_RUN_FAILED)
     except OSError as e:
         return _fail(f"--out '{out}' cannot be used as an output folder: {e}")
     except KeyboardInterrupt:
@@ -418,6 +443,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="continue the table in --out: skip every run already in it")
     sw.add_argument("--keep-runs", action="store_true",
                     help="also save each run's result.npz + summary.json under OUT/runs/")
+    sw.add_argument("--worker-timeout", type=_nonnegative_seconds, default=None,
+                    metavar="S", help="--engine dask: stop (exit 3, for --resume) after S "
+                    "seconds with runs left and no worker (default 120)")
     sw.set_defaults(func=cmd_sweep)
 
     ls = sub.add_parser("list", parents=[common],

@@ -231,6 +231,13 @@ def _temp_dir() -> Path:
     return Path(tempfile.mkdtemp(dir=_TEMP_ROOT[0].name))
 
 
+def remove_model_folders() -> None:
+    """Removes this process's temporary model folders now: for a process ended by a signal,
+    which runs no finalizers (a sweep's pool worker stopped by SIGTERM)."""
+    while _TEMP_ROOT:
+        _TEMP_ROOT.pop().cleanup()
+
+
 def model_sources(s: Scenario) -> dict[str, str]:
     """URL or file path of the finger and object SDF to load for this scenario.
 

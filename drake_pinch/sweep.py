@@ -44,14 +44,17 @@ well under a second as CSV. ``pandas.read_csv(p).to_parquet(q)`` converts one wh
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import csv
+import errno
 import hashlib
 import io
 import json
 import math
 import os
 import re
+import socket
 import sys
 import time
 from collections.abc import Callable, Iterable, Iterator
@@ -72,7 +75,18 @@ class SpecError(ValueError):
 
 
 class EngineError(RuntimeError):
-    """The engine cannot start: a missing extra or an unreachable scheduler."""
+    """The engine cannot start: a missing extra or an unreachable scheduler (exit 2)."""
+
+
+class OutInUse(ValueError):
+    """--out is locked by another sweep (exit 2); the message names the holder."""
+
+
+class RunLost(RuntimeError):
+    """The sweep stopped because of the machine or the cluster, not because of a run's input:
+    a row that could not be written, a run that failed for want of disk or memory, a killed
+    worker process, a lost scheduler (exit 3). Every row already in the table is whole;
+    ``--resume`` runs the rest."""
 
 
 # ----------------------------------------------------------------------------------------------
@@ -460,6 +474,20 @@ METRICS = (
 )
 TIMING = ("wall_time_s", "cpu_time_s")  # the only columns that differ between repeats
 STATUS_ERROR = "error"
+#: A run that failed because of the machine, not its input (no space, no memory, a file that
+#: could not be written): never a row; the sweep stops (exit 3) and --resume runs it again.
+STATUS_MACHINE = "machine"
+#: The errno values of such failures.
+MACHINE_ERRNOS = frozenset(getattr(errno, n) for n in (
+    "ENOSPC", "EDQUOT", "EROFS", "EIO", "ENOMEM", "EMFILE", "ENFILE", "EACCES", "EPERM")
+    if hasattr(errno, n))
+
+
+def machine_failure(e: BaseException) -> bool:
+    """True for an exception that says the machine failed the run (disk, memory, permission),
+    not the run's physics or input."""
+    return isinstance(e, MemoryError) or (isinstance(e, OSError)
+                                          and e.errno in MACHINE_ERRNOS)
 
 
 def _signed_max(vals):
@@ -570,7 +598,8 @@ def execute(task: dict) -> dict:
             save(result, task["keep"])  # result.npz + summary.json
     except Exception as e:  # a row, never an aborted sweep
         first = str(e).strip().splitlines()[0] if str(e).strip() else ""
-        row = {"status": STATUS_ERROR, "message": f"{type(e).__name__}: {first}"}
+        row = {"status": STATUS_MACHINE if machine_failure(e) else STATUS_ERROR,
+               "message": f"{type(e).__name__}: {first}"}
     # CPU time of this process: the cost of a run, whatever else shares the machine.
     row["wall_time_s"], row["cpu_time_s"] = time.perf_counter() - t0, time.process_time() - c0
     return {**base, **row}
@@ -580,16 +609,57 @@ def execute(task: dict) -> dict:
 # Engines
 
 
-def _ignore_sigint() -> None:
-    """Pool workers leave Ctrl-C to the parent, which stops them (a run interrupted in a worker
-    would otherwise come back as a row with status 'interrupted'); and SIGTERM, the parent's
-    way to stop them, keeps its default action in the runs (sim.END_RUN_ON_SIGNALS)."""
+def _worker_init(parent: int) -> None:
+    """A pool worker's start. It leaves Ctrl-C to the parent, which stops it (a run interrupted
+    in a worker would otherwise come back as a row with status 'interrupted'); SIGTERM, the
+    parent's way to stop it, removes its temporary model folders and ends it at once
+    (_worker_exit; the runs' own SIGTERM handling is off, sim.END_RUN_ON_SIGNALS); and it dies
+    with its parent, also when the parent is killed with SIGKILL (_die_with_parent)."""
     import signal
 
     from . import sim
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, _worker_exit)
     sim.END_RUN_ON_SIGNALS = False
+    _die_with_parent(parent)
+
+
+def _worker_exit(signum=15, frame=None) -> None:
+    from .models import remove_model_folders
+
+    with contextlib.suppress(Exception):
+        remove_model_folders()
+    os._exit(128 + signum)
+
+
+#: Seconds between a worker's checks that its parent is alive (the watchdog thread).
+WATCHDOG_PERIOD_S = 1.0
+
+
+def _die_with_parent(parent: int) -> None:
+    """Linux's parent-death signal (prctl PR_SET_PDEATHSIG: SIGTERM, so _worker_exit cleans
+    up), and a watchdog thread that polls the parent's pid, for other systems and for a
+    main thread that does not get to run the signal handler."""
+    import signal
+    import threading
+
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, int(signal.SIGTERM), 0, 0, 0)  # PR_SET_PDEATHSIG = 1
+    except (OSError, AttributeError):
+        pass
+
+    def watch():
+        while os.getppid() == parent:
+            time.sleep(WATCHDOG_PERIOD_S)
+        _worker_exit()
+
+    if os.getppid() != parent:  # the parent died before the signal was armed
+        _worker_exit()
+    threading.Thread(target=watch, name="drake-pinch-watchdog", daemon=True).start()
 
 
 RUNS_PER_POOL = 50  # per worker: a fresh pool after that many runs (see _local_results)
@@ -612,7 +682,8 @@ def _pool_results(tasks: list[dict], jobs: int) -> Iterator[dict]:
     from concurrent.futures.process import BrokenProcessPool
 
     pool = ProcessPoolExecutor(max_workers=min(jobs, len(tasks)),
-                               mp_context=mp.get_context("spawn"), initializer=_ignore_sigint)
+                               mp_context=mp.get_context("spawn"), initializer=_worker_init,
+                               initargs=(os.getpid(),))
     finished = False
     try:
         pending = {pool.submit(execute, t): t for t in tasks}
@@ -623,9 +694,10 @@ def _pool_results(tasks: list[dict], jobs: int) -> Iterator[dict]:
                 try:
                     yield fut.result()
                 except BrokenProcessPool:
-                    raise EngineError(
-                        f"a worker process died (run {task['index']} or one beside it); the "
-                        "finished runs are in the table: rerun with --resume") from None
+                    raise RunLost(
+                        f"a worker process died (run {task['index']} or one beside it was "
+                        "killed); the finished runs are in the table: rerun with --resume"
+                    ) from None
         finished = True
     finally:
         if not finished:  # Ctrl-C or an error here: stop the runs under way, now
@@ -642,64 +714,259 @@ def require_dask() -> None:
         raise EngineError(f"--engine dask needs the cluster extra: {CLUSTER_HINT}") from None
 
 
-def _dask_client(jobs: int, scheduler: str | None):
+#: Seconds a --scheduler address has to accept a connection and answer Dask's handshake.
+CONNECT_TIMEOUT_S = 10.0
+#: Seconds a sweep waits with runs left and no worker at the scheduler before it stops
+#: (exit 3; `drake-pinch sweep --worker-timeout`).
+NO_WORKERS_TIMEOUT_S = 120.0
+
+
+def _connect(scheduler: str, timeout: float):
+    """A Client of the scheduler at `scheduler`, or EngineError within about `timeout` s: an
+    address that does not accept a connection, or one whose service does not answer Dask's
+    handshake (an HTTP server, a silent listener)."""
+    from distributed import Client
+    from distributed.comm import get_address_host_port
+
+    try:
+        host, port = get_address_host_port(scheduler)
+    except (ValueError, TypeError) as e:
+        raise EngineError(f"--scheduler '{scheduler}' is not a scheduler address "
+                          f"(tcp://HOST:PORT): {e}") from None
+    try:
+        socket.create_connection((host, port), timeout=timeout).close()
+    except OSError as e:
+        why = e.strerror or type(e).__name__.replace("Error", " error").lower()
+        raise EngineError(f"the Dask scheduler at {scheduler} does not answer: {why} (waited "
+                          f"up to {timeout:g} s)") from None
+    import threading
+
+    got: dict = {}
+
+    def attempt():  # Client's own timeout does not cover a service that never replies
+        try:
+            got["client"] = Client(scheduler, timeout=f"{timeout}s",
+                                   set_as_default=False)
+        except BaseException as e:  # noqa: BLE001 - reported below as one line
+            got["error"] = e
+
+    t = threading.Thread(target=attempt, name="drake-pinch-connect", daemon=True)
+    t.start()
+    t.join(timeout)
+    if "client" in got:
+        return got["client"]
+    e = got.get("error")
+    first = "no reply" if e is None else (str(e).strip().splitlines() or [type(e).__name__])[0]
+    raise EngineError(f"{scheduler} accepts connections but is not a Dask scheduler (no Dask "
+                      f"handshake within {timeout:g} s: {first[:120]})")
+
+
+def _quiet_dask() -> None:
+    """Dask's own log lines (a lost connection logs a traceback) stay out of the one-line
+    outcome of a sweep; its workers started here inherit the setting."""
+    import logging
+
+    os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "critical")
+    names = [n for n in logging.root.manager.loggerDict
+             if n.split(".")[0] in ("distributed", "tornado")]
+    for name in {"distributed", "distributed.client", "tornado", *names}:
+        logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+
+
+def dask_client(jobs: int, scheduler: str | None, timeout: float | None = None):
+    """(client, cluster): the scheduler at `scheduler` (reached within `timeout` s, default
+    CONNECT_TIMEOUT_S), or a LocalCluster of `jobs` workers (cluster None with a scheduler).
+    Raises EngineError, before anything is written."""
     require_dask()
+    _quiet_dask()
+    if scheduler:
+        return _connect(scheduler, CONNECT_TIMEOUT_S if timeout is None else timeout), None
     from distributed import Client, LocalCluster
 
-    if scheduler:
-        try:
-            return Client(scheduler, timeout="20s"), None
-        except (OSError, TimeoutError, ValueError) as e:
-            raise EngineError(f"cannot reach the Dask scheduler at {scheduler}: {e}") from None
     cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True,
                            dashboard_address=None)
     return Client(cluster), cluster
 
 
-def _dask_results(tasks: list[dict], jobs: int, scheduler: str | None) -> Iterator[dict]:
-    client, cluster = _dask_client(jobs, scheduler)
-    try:
-        from distributed import as_completed
+def _lost_row(task: dict, message: str) -> dict:
+    return {"index": task["index"], "hash": task["hash"], "seed": task["seed"],
+            "status": STATUS_ERROR, "message": message}
 
-        futures = client.map(execute, tasks, key=[f"drake-pinch-{t['hash']}" for t in tasks],
-                             pure=False)
-        index = {f.key: t for f, t in zip(futures, tasks)}
-        for fut in as_completed(futures):
-            task = index[fut.key]
-            try:
-                yield fut.result()
-            except Exception as e:  # the worker died (KilledWorker) or the task could not run
-                first = str(e).strip().splitlines()[0] if str(e).strip() else ""
-                yield {"index": task["index"], "hash": task["hash"], "seed": task["seed"],
-                       "status": STATUS_ERROR, "message": f"{type(e).__name__}: {first}"}
+
+def _dask_results(tasks: list[dict], client, worker_timeout: float = NO_WORKERS_TIMEOUT_S
+                  ) -> Iterator[dict]:
+    """Rows from the cluster as they finish. A worker lost under a run is Dask's to retry (the
+    scheduler reschedules the run, up to its `allowed-failures`); a run that still cannot
+    finish (KilledWorker) is an `error` row. No worker for `worker_timeout` s with runs left,
+    or the scheduler lost, raises RunLost: never a silent wait."""
+    from distributed import KilledWorker
+
+    futures = client.map(execute, tasks, key=[f"drake-pinch-{t['hash']}" for t in tasks],
+                         pure=False)
+    pending = dict(zip(futures, tasks))
+    where = getattr(client, "scheduler", None)
+    where = getattr(where, "address", None) or "the scheduler"
+    idle_since = None
+    try:
+        while pending:
+            done = [f for f in pending if f.done()]
+            for fut in done:
+                task = pending.pop(fut)
+                if fut.status == "finished":
+                    yield fut.result()
+                    continue
+                e = fut.exception() if fut.status == "error" else None
+                if isinstance(e, KilledWorker):
+                    yield _lost_row(task, f"KilledWorker: the run ended every worker that "
+                                          f"took it (Dask retried it): {e}")
+                elif e is not None:
+                    first = (str(e).strip().splitlines() or [""])[0]
+                    raise RunLost(f"run {task['index']} could not run on the cluster: "
+                                  f"{type(e).__name__}: {first}; the finished runs are in "
+                                  "the table: rerun with --resume")
+                else:
+                    raise RunLost(f"lost the Dask scheduler at {where} (run {task['index']} "
+                                  f"was {fut.status}); the finished runs are in the table: "
+                                  "rerun with --resume")
+            if done:
+                continue
+            if client.status != "running":
+                raise RunLost(f"lost the Dask scheduler at {where} ({len(pending)} runs "
+                              "left); the finished runs are in the table: rerun with --resume")
+            workers = client.scheduler_info().get("workers", {})
+            if workers:
+                idle_since = None
+            elif idle_since is None:
+                idle_since = time.monotonic()
+            elif time.monotonic() - idle_since > worker_timeout:
+                raise RunLost(f"no Dask worker at {where} for {worker_timeout:g} s with "
+                              f"{len(pending)} runs left; the finished runs are in the table: "
+                              "start workers and rerun with --resume")
+            time.sleep(0.2)
     finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+        if pending:
+            with contextlib.suppress(Exception):
+                client.cancel(list(pending))
 
 
 def results(tasks: list[dict], engine: str = "local", jobs: int = 1,
-            scheduler: str | None = None) -> Iterator[dict]:
-    """Rows of `tasks` (see :func:`execute`) in the order they finish."""
+            scheduler: str | None = None, client=None,
+            worker_timeout: float = NO_WORKERS_TIMEOUT_S) -> Iterator[dict]:
+    """Rows of `tasks` (see :func:`execute`) in the order they finish. The dask engine uses
+    `client` when given (see :func:`dask_client`), else connects (and closes) itself."""
     if not tasks:
         return iter(())
-    if engine == "dask":
-        return _dask_results(tasks, jobs, scheduler)
-    return _local_results(tasks, jobs)
+    if engine != "dask":
+        return _local_results(tasks, jobs)
+    if client is not None:
+        return _dask_results(tasks, client, worker_timeout)
+
+    def own():
+        c, cluster = dask_client(jobs, scheduler)
+        try:
+            yield from _dask_results(tasks, c, worker_timeout)
+        finally:
+            _close(c, cluster)
+
+    return own()
+
+
+def _close(client, cluster) -> None:
+    with contextlib.suppress(Exception):
+        client.close(timeout=5)
+    if cluster is not None:
+        with contextlib.suppress(Exception):
+            cluster.close(timeout=10)
 
 
 # ----------------------------------------------------------------------------------------------
 # The table
 
 
+LOCK_FILE = ".sweep.lock"
+
+
+def _holder_alive(text: str) -> bool | None:
+    """Whether the process a lock file names still runs: None when it is on another host
+    (or the file names none)."""
+    m = re.match(r"pid (\d+) on (\S+)", text)
+    if not m or m.group(2) != socket.gethostname():
+        return None
+    try:
+        os.kill(int(m.group(1)), 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+class OutLock:
+    """An exclusive lock on a sweep's folder (``OUT/.sweep.lock``, ``flock``), held for the
+    sweep's life: one writer per table. The kernel releases it when the holder exits in any
+    way (SIGKILL included), so a lock left by a dead process never blocks; its file then still
+    names that process, and taking it over says so. The file records ``pid N on HOST since
+    TIME`` of the holder, which a second sweep names when it is refused."""
+
+    def __init__(self, folder: Path):
+        import fcntl
+
+        self.path = Path(folder) / LOCK_FILE
+        self.stale = ""
+        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.pread(fd, 200, 0).decode(errors="replace").strip() or "a process"
+            os.close(fd)
+            if _holder_alive(holder) is False:
+                holder += (", which has ended: a process it started still holds the lock; end "
+                           "that process")
+            raise OutInUse(f"--out '{folder}' is in use by another sweep ({holder}); wait for "
+                           "it to end or choose another --out") from None
+        except OSError as e:
+            os.close(fd)
+            raise OutInUse(f"--out '{folder}' cannot be locked for this sweep: "
+                           f"{e.strerror}") from None
+        try:
+            previous = os.pread(fd, 200, 0).decode(errors="replace").strip()
+            if previous:  # the lock was free, so its holder ended without releasing it
+                self.stale = previous
+            text = (f"pid {os.getpid()} on {socket.gethostname()} since "
+                    f"{time.strftime('%Y-%m-%dT%H:%M:%S%z')}\n").encode()
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, text, 0)
+        except OSError as e:
+            os.close(fd)
+            raise RunLost(f"could not write the lock file {self.path}: {e.strerror}") from None
+        self.fd = fd
+
+    def release(self) -> None:
+        if self.fd is None:
+            return
+        with contextlib.suppress(OSError):
+            os.ftruncate(self.fd, 0)  # a clean end: the file names nobody
+        os.close(self.fd)  # releases the flock
+        self.fd = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.release()
+
+
 class Table:
     """results.csv: header once, then one complete line per finished run, each written with
-    a single os.write on an O_APPEND descriptor and fsync'ed."""
+    a single os.write on an O_APPEND descriptor and fsync'ed. A write that fails (no space,
+    no permission) is taken back (the file truncated to its size before it) and raises
+    RunLost naming the cause: every line in the table is a whole row."""
 
     def __init__(self, path: Path, columns: list[str], resume: bool):
         self.path, self.columns = Path(path), list(columns)
         self.done: set[str] = set()
         self.rows_before = 0
+        self.rows = 0
         if self.path.exists() and self.path.stat().st_size > 0:
             if not resume:
                 raise SpecError(f"{self.path} already exists: pass --resume to continue that "
@@ -712,10 +979,14 @@ class Table:
         data = self.path.read_bytes()
         cut = data.rfind(b"\n") + 1
         if cut < len(data):  # a last line cut short by a kill: drop it
-            with open(self.path, "r+b") as fh:
-                fh.truncate(cut)
-                fh.flush()
-                os.fsync(fh.fileno())
+            try:
+                with open(self.path, "r+b") as fh:
+                    fh.truncate(cut)
+                    fh.flush()
+                    os.fsync(fh.fileno())
+            except OSError as e:
+                raise RunLost(f"could not repair {self.path} (a last line cut short): "
+                              f"{e.strerror}") from None
             data = data[:cut]
         lines = list(csv.reader(io.StringIO(data.decode())))
         if lines and lines[0] != self.columns and sorted(lines[0]) == sorted(self.columns):
@@ -729,7 +1000,7 @@ class Table:
                 raise SpecError(f"{self.path} line {k} has {len(row)} fields, not "
                                 f"{len(self.columns)}: the table is damaged")
             self.done.add(row[h])
-        self.rows_before = len(lines) - 1
+        self.rows_before = self.rows = len(lines) - 1
 
     @staticmethod
     def _line(values) -> str:
@@ -738,18 +1009,33 @@ class Table:
         return buf.getvalue()
 
     def _append(self, text: str) -> None:
-        fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+        data = text.encode()
         try:
-            data = text.encode()
-            while data:
-                data = data[os.write(fd, data):]
-            os.fsync(fd)
+            fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+        except OSError as e:
+            raise RunLost(f"could not write to {self.path}: {e.strerror}; the rows already "
+                          "in it are whole: fix that and rerun with --resume") from None
+        try:
+            size = os.fstat(fd).st_size
+            try:
+                rest = data
+                while rest:
+                    rest = rest[os.write(fd, rest):]
+                os.fsync(fd)
+            except OSError as e:
+                with contextlib.suppress(OSError):  # take the partial line back
+                    os.ftruncate(fd, size)
+                    os.fsync(fd)
+                raise RunLost(f"could not write a row to {self.path}: {e.strerror}; the "
+                              f"{self.rows} rows before it are whole: free the space (or fix "
+                              "the permission) and rerun with --resume") from None
         finally:
             os.close(fd)
 
     def append(self, row: dict) -> None:
         self._append(self._line([_cell(row.get(c)) for c in self.columns]))
         self.done.add(row["hash"])
+        self.rows += 1
 
 
 def _cell(v) -> str:
@@ -804,11 +1090,12 @@ class SweepOutcome:
 
 def run_tasks(tasks: list[dict], engine: str = "local", jobs: int = 1,
               scheduler: str | None = None, on_row: Callable[[dict], None] | None = None,
-              progress: Progress | None = None) -> list[dict]:
+              progress: Progress | None = None, client=None,
+              worker_timeout: float = NO_WORKERS_TIMEOUT_S) -> list[dict]:
     """The one parallel machinery of the project: runs `tasks` on the engine, calls
     `on_row(row)` as each finishes (in the parent), updates `progress`, returns the rows."""
     rows = []
-    for row in results(tasks, engine, jobs, scheduler):
+    for row in results(tasks, engine, jobs, scheduler, client, worker_timeout):
         if on_row is not None:
             on_row(row)
         rows.append(row)
@@ -819,14 +1106,40 @@ def run_tasks(tasks: list[dict], engine: str = "local", jobs: int = 1,
 
 def sweep(spec: Spec, out: Path, engine: str = "local", jobs: int = 1,
           scheduler: str | None = None, resume: bool = False, keep_runs: bool = False,
-          log=None) -> SweepOutcome:
-    """Runs every run of `spec` not yet in OUT/results.csv, appending rows as they finish."""
+          log=None, worker_timeout: float = NO_WORKERS_TIMEOUT_S) -> SweepOutcome:
+    """Runs every run of `spec` not yet in OUT/results.csv, appending rows as they finish.
+
+    The engine is started (a scheduler reached) before anything is written; OUT is then
+    locked for the sweep's life (OutLock). Raises EngineError or OutInUse (bad input: nothing
+    ran) and RunLost (the machine or the cluster failed: the rows written are whole, the
+    missing runs are for --resume); a run that fails on its own physics or input is a row.
+    """
     log = log or sys.stderr
+    client = cluster = None
     if engine == "dask":
-        require_dask()
-    out.mkdir(parents=True, exist_ok=True)
+        client, cluster = dask_client(jobs, scheduler)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        with OutLock(out) as lock:
+            if lock.stale:
+                print(f"drake-pinch sweep: {out} was locked by {lock.stale}, which ended "
+                      "without releasing it; taking the lock over", file=log, flush=True)
+            return _sweep_locked(spec, out, engine, jobs, scheduler, resume, keep_runs, log,
+                                 client, worker_timeout)
+    finally:
+        if client is not None:
+            _close(client, cluster)
+
+
+def _sweep_locked(spec, out, engine, jobs, scheduler, resume, keep_runs, log, client,
+                  worker_timeout) -> SweepOutcome:
+    from .result import write_atomic
+
     table = Table(out / "results.csv", ["index", *spec.paths, *METRICS[1:]], resume)
-    (out / "spec.yaml").write_text(spec.source)
+    try:
+        write_atomic(out / "spec.yaml", spec.source.encode())
+    except OSError as e:
+        raise RunLost(f"could not write {out / 'spec.yaml'}: {e.strerror}") from None
     todo = [r for r in spec.runs if r.hash not in table.done]
     skipped = len(spec.runs) - len(todo)
     dup = f" ({spec.duplicates} duplicates dropped)" if spec.duplicates else ""
@@ -845,13 +1158,21 @@ def sweep(spec: Spec, out: Path, engine: str = "local", jobs: int = 1,
         nonlocal failed
         if row["status"] == "interrupted":  # not a result: --resume runs it again
             return
+        if row["status"] == STATUS_MACHINE:  # the machine failed it: stop, keep it for resume
+            raise RunLost(f"run {row['index']} failed because of the machine, not its input "
+                          f"({row.get('message', '')}); the finished runs are in "
+                          f"{table.path}: fix that and rerun with --resume")
         failed += row["status"] != "ok"
         table.append({**row, **by_hash[row["hash"]].values})
 
     try:
-        run_tasks(tasks, engine, jobs, scheduler, on_row, progress)
+        run_tasks(tasks, engine, jobs, scheduler, on_row, progress, client, worker_timeout)
     finally:
         progress.close()
+    missing = sum(r.hash not in table.done for r in todo)
+    if missing:  # never an exit 0 with rows missing
+        raise RunLost(f"{missing} of {len(todo)} runs did not finish; the finished runs are in "
+                      f"{table.path}: rerun with --resume")
     return SweepOutcome(len(spec.runs), skipped, len(todo), failed,
                         time.perf_counter() - t0, table.path)
 
