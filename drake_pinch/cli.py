@@ -325,7 +325,8 @@ def cmd_sweep(args) -> int:
     if args.scheduler and args.engine != "dask":
         return _fail("--scheduler needs --engine dask")
     try:
-        spec = study_spec(args.study) if args.study else load_spec(args.spec)
+        spec = study_spec(args.study) if args.study else load_spec(args.spec,
+                                                                      force=args.force)
     except SpecError as e:
         return _fail(str(e))
     out = Path(args.out) if args.out else Path("runs") / f"sweep-{spec.name}"
@@ -428,9 +429,15 @@ def build_parser() -> argparse.ArgumentParser:
                          "unused)")
     rp.set_defaults(func=cmd_reproduce)
 
-    sw = sub.add_parser("sweep", parents=[common],
-                        help="run a scenario over axes of any field, into one table")
-    sw.add_argument("spec", nargs="?", help="a sweep SPEC (YAML); see drake_pinch/sweep.py")
+    sw = sub.add_parser(
+        "sweep", parents=[common], help="run a scenario over axes of any field, into one table",
+        description="Runs a scenario over axes of any field into OUT/results.csv. The SPEC "
+                    "format, a runnable example, the bounds, the lock on OUT and what --resume "
+                    "runs again: docs/sweeps.md. Exit codes: 0 every run has its row, 2 bad "
+                    "input (nothing ran), 3 stopped by the machine, the cluster or a signal "
+                    "(rerun with --resume).")
+    sw.add_argument("spec", nargs="?",
+                    help="a sweep SPEC (YAML; the format: docs/sweeps.md)")
     sw.add_argument("--study", help="a study shipped with the package: roa, robustness, gains")
     sw.add_argument("--engine", choices=("local", "dask"), default="local",
                     help="local process pool (default) or Dask distributed")
@@ -443,6 +450,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="continue the table in --out: skip every run already in it")
     sw.add_argument("--keep-runs", action="store_true",
                     help="also save each run's result.npz + summary.json under OUT/runs/")
+    sw.add_argument("--force", action="store_true",
+                    help="run even when the SPEC makes more runs than the limit (10^5) or a "
+                         "run exceeds the cost bounds of 'run' (see docs/sweeps.md)")
     sw.add_argument("--worker-timeout", type=_nonnegative_seconds, default=None,
                     metavar="S", help="--engine dask: stop (exit 3, for --resume) after S "
                     "seconds with runs left and no worker (default 120)")

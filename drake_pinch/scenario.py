@@ -474,6 +474,88 @@ def _duplicate_keys(text: str, where: str) -> None:
             todo.extend(reversed([(v, f"{path}[{i}]") for i, v in enumerate(node.value)]))
 
 
+#: Values a YAML text may expand to, aliases expanded (a scenario has ~150; a large sweep SPEC a
+#: few 10⁴): "billion laughs" (an alias of an alias of ...) is refused before anything expands.
+MAX_YAML_VALUES = 1_000_000
+
+
+def _expanded_size(text: str, where: str) -> None:
+    """Counts the values of PyYAML's node graph with every alias expanded, without expanding
+    any (each node counted once, its size memoised), and raises ScenarioError above
+    MAX_YAML_VALUES or on an alias that contains itself."""
+    try:
+        root = yaml.compose(text, Loader=yaml.SafeLoader)
+    except yaml.YAMLError:
+        return  # the raw load reports malformed YAML with its own message
+    if root is None:
+        return
+    size: dict[int, int] = {}
+    todo = [(root, False)]
+    open_nodes: set[int] = set()
+    while todo:
+        node, children_done = todo.pop()
+        key = id(node)
+        if key in size:
+            continue
+        kids = ([v for pair in node.value for v in pair] if isinstance(node, yaml.MappingNode)
+                else node.value if isinstance(node, yaml.SequenceNode) else [])
+        if children_done:
+            open_nodes.discard(key)
+            size[key] = 1 + sum(size[id(k)] for k in kids)
+            if size[key] > MAX_YAML_VALUES:
+                raise ScenarioError(
+                    f"{where}: the YAML expands to more than {MAX_YAML_VALUES:.0e} values "
+                    f"(aliases of aliases, near line {node.start_mark.line + 1}); write the "
+                    "values out")
+            continue
+        if key in open_nodes:
+            raise ScenarioError(f"{where}: an alias contains itself (near line "
+                                f"{node.start_mark.line + 1})")
+        open_nodes.add(key)
+        todo.append((node, True))
+        for k in kids:
+            if id(k) in open_nodes:
+                raise ScenarioError(f"{where}: an alias contains itself (near line "
+                                    f"{k.start_mark.line + 1})")
+            if id(k) not in size:
+                todo.append((k, False))
+
+
+def yaml_data(text: str, where: str):
+    """The data of a YAML text (pydrake's loader) behind the guards every file of the project
+    is read with: no key given twice in one mapping, aliases expanding to at most
+    MAX_YAML_VALUES values. Raises ScenarioError naming `where` (one line)."""
+    _duplicate_keys(text, where)
+    _expanded_size(text, where)
+    try:
+        return yaml_load_data(data=text)
+    except Exception as e:  # malformed YAML
+        first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        raise ScenarioError(f"{where} is not valid YAML: {printable(first)}") from None
+
+
+def read_text_file(path: Path, what: str) -> str:
+    """The UTF-8 text of a file a user names, or ScenarioError saying why not in one line:
+    missing, a folder, not a regular file (/dev/null, a pipe), unreadable, not UTF-8."""
+    shown = printable(str(path))
+    if path.is_dir():
+        raise ScenarioError(f"{what} '{shown}' is a folder; give a YAML file")
+    if not path.exists():
+        raise ScenarioError(f"{what} '{shown}' does not exist")
+    if not path.is_file():
+        raise ScenarioError(f"{what} '{shown}' is not a regular file (a device or a pipe); "
+                            "give a YAML file")
+    try:
+        data = path.read_bytes()
+    except OSError as e:
+        raise ScenarioError(f"{what} '{shown}' cannot be read: {e.strerror}") from None
+    try:
+        return data.decode("utf-8-sig")  # a byte-order mark is allowed
+    except UnicodeDecodeError as e:
+        raise ScenarioError(f"{what} '{shown}' is not UTF-8 text: byte 0x{data[e.start]:02x} "
+                            f"at offset {e.start}") from None
+
+
 def load_scenario(spec: str | Path, force: bool = False) -> Scenario:
     """Loads a preset (by name) or a YAML file and validates it (see :func:`validate` for
     `force`).
@@ -492,30 +574,14 @@ def load_scenario(spec: str | Path, force: bool = False) -> Scenario:
             raise ScenarioError(
                 f"'{shown}' is neither a preset ({', '.join(preset_names())}) nor a YAML file"
             )
-        if not path.is_file():
-            raise ScenarioError(f"scenario file '{shown}' does not exist")
+        text = read_text_file(path, "scenario file")
         where = f"file '{shown}'"
-        try:
-            data = path.read_bytes()
-        except OSError as e:
-            raise ScenarioError(f"{where} cannot be read: {e.strerror}") from None
-        try:
-            text = data.decode("utf-8-sig")  # a byte-order mark is allowed
-        except UnicodeDecodeError as e:
-            raise ScenarioError(
-                f"{where} is not UTF-8 text: byte 0x{data[e.start]:02x} at offset {e.start}"
-            ) from None
     return parse_scenario(text, where, force=force)
 
 
 def parse_scenario(text: str, where: str = "scenario", force: bool = False) -> Scenario:
     """A Scenario from YAML text; an empty or comment-only text is all defaults."""
-    _duplicate_keys(text, where)
-    try:
-        raw = yaml_load_data(data=text)
-    except Exception as e:  # malformed YAML
-        first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-        raise ScenarioError(f"{where} is not valid YAML: {printable(first)}") from None
+    raw = yaml_data(text, where)
     if raw is None or raw == {}:  # empty, or only comments (README: left-out fields default)
         return validate(Scenario(), force=force)
     if not isinstance(raw, dict):
@@ -715,7 +781,7 @@ def _coerce(value, tp, where: str):
     """`value` as type `tp` (float, int, str, bool, list[...], X | None), or ScenarioError."""
 
     def bad():
-        return ScenarioError(f"{where} must be {_type_name(tp)}, got {value!r} "
+        return ScenarioError(f"{where} must be {_type_name(tp)}, got {_show(value)} "
                              f"({type(value).__name__})")
 
     origin, args = typing.get_origin(tp), typing.get_args(tp)
@@ -794,17 +860,66 @@ def set_field(scenario: Scenario, path: str, value) -> Scenario:
             here = f"'{where}'" if where else "a scenario"
             raise ScenarioError(f"unknown field '{path}': {here} has no field '{token}'; "
                                 f"allowed here: {', '.join(sorted(names)) or '(none)'}")
-        tp = typing.get_type_hints(type(obj)).get(token) if dataclasses.is_dataclass(obj) \
-            else None  # Drake's config classes: pybind converts (or refuses) on assignment
+        tp = _field_type(obj, token)
         where = f"{where}.{token}" if where else token
         if last:
-            if tp is None or dataclasses.is_dataclass(tp):
+            if tp is not None and _struct_fields(tp) is not None:
+                _set_section(obj, token, tp, value, where)
+            elif tp is None:
                 setattr(obj, token, copy.deepcopy(value))
             else:
                 setattr(obj, token, _coerce(value, tp, where))
         else:
             obj = getattr(obj, token)
     return scenario
+
+
+def _field_type(obj, name: str):
+    """The declared type of field `name` of a dataclass or of a Drake config struct."""
+    if dataclasses.is_dataclass(obj):
+        return typing.get_type_hints(type(obj)).get(name)
+    for f in getattr(type(obj), "__fields__", ()):
+        if f.name == name:
+            return f.type
+    return None
+
+
+def _set_section(obj, name: str, tp, value, where: str) -> None:
+    """A whole section (Tips, Gamma, SimulatorConfig, ...) is set only from an object of its
+    own type; anything else (a number, a mapping) is refused naming the section's fields."""
+    if isinstance(value, tp):
+        setattr(obj, name, copy.deepcopy(value))
+        return
+    fields = ", ".join(sorted(_struct_fields(tp)))
+    raise ScenarioError(f"{where} is a section, not a value (its fields: {fields}); set one "
+                        f"field, e.g. {where}.{sorted(_struct_fields(tp))[0]}, got "
+                        f"{_show(value)}")
+
+
+def get_field(scenario: Scenario, path: str):
+    """The value of one field by its dotted path (see :func:`set_field`)."""
+    obj = scenario
+    for tok in _parse_path(path):
+        obj = getattr(obj, tok) if isinstance(tok, str) else obj[tok]
+    return obj
+
+
+def field_key(scenario: Scenario, path: str) -> tuple:
+    """The field a path addresses, as a tuple of names and non-negative indices: two paths
+    that address the same field of `scenario` (``[0]`` and ``[-2]`` of a 2-list) have the
+    same key. Raises ScenarioError for a path that names no field (as set_field does)."""
+    obj, key = scenario, []
+    for tok in _parse_path(path):
+        if isinstance(tok, int) and isinstance(obj, list) and -len(obj) <= tok < len(obj):
+            tok %= len(obj)
+            obj = obj[tok]
+        elif isinstance(tok, str) and tok in _names_of(obj):
+            obj = getattr(obj, tok)
+        else:
+            set_field(copy.deepcopy(scenario), path, obj)  # raises, naming what is allowed
+            raise ScenarioError(f"unknown field '{path}'")
+        key.append(tok)
+    return tuple(key)
 
 
 def scenario_variant(base: Scenario, changes: dict | None = None, force: bool = False,

@@ -64,8 +64,20 @@ from pathlib import Path
 import numpy as np
 
 from .progress import Progress
-from .scenario import Scenario, ScenarioError, _parse_path, _yaml11_float, load_scenario, validate
+from .scenario import (
+    Scenario,
+    ScenarioError,
+    _parse_path,
+    _yaml11_float,
+    field_key,
+    get_field,
+    load_scenario,
+    read_text_file,
+    validate,
+    yaml_data,
+)
 from .scenario import set_field as _set_field
+from .text import printable
 
 CLUSTER_HINT = "pip install 'drake_pinch[cluster]'"
 
@@ -90,15 +102,13 @@ class RunLost(RuntimeError):
 
 
 # ----------------------------------------------------------------------------------------------
-# Setting a field by dotted path
-
-_TOKEN = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)((?:\[-?\d+\])*)$")
+# Setting a field by dotted path: scenario's parser and setter (one of each in the project)
 
 
 def parse_path(path: str) -> list[str | int]:
     """'initial.contact_heights[0]' -> ['initial', 'contact_heights', 0] (scenario's parser)."""
     if not isinstance(path, str) or not path:
-        raise ScenarioError(f"a field path must be a non-empty string, got {path!r}")
+        raise ScenarioError(f"a field path must be a non-empty string, got {_short(path)}")
     return _parse_path(path)
 
 
@@ -109,13 +119,6 @@ def set_field(scenario: Scenario, path: str, value, check: bool = True) -> Scena
     if check:
         validate(scenario)
     return scenario
-
-
-def get_field(scenario: Scenario, path: str):
-    obj = scenario
-    for tok in parse_path(path):
-        obj = getattr(obj, tok) if isinstance(tok, str) else obj[tok]
-    return obj
 
 
 # ----------------------------------------------------------------------------------------------
@@ -337,73 +340,124 @@ def _axis(ax, where: str) -> tuple[list[str], list[Point]]:
 
 
 def _yaml_load(text: str, where: str):
-    from pydrake.common.yaml import yaml_load_data
-
+    """The SPEC's data through scenario's loader and its guards (duplicate keys, alias
+    expansion)."""
     try:
-        return yaml_load_data(data=text)
-    except Exception as e:
-        first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-        raise SpecError(f"{where} is not valid YAML: {first}") from None
+        return yaml_data(text, where)
+    except ScenarioError as e:
+        raise SpecError(str(e)) from None
 
 
-def load_spec(source: str | Path, text: str | None = None) -> Spec:
+#: Runs one SPEC may make (the product of its axes' lengths, counted before any axis is
+#: expanded); more is refused unless forced (`drake-pinch sweep --force`). Each run's scenario
+#: is validated and kept as text (~5 kB) before anything runs: 10⁵ runs are ~0.5 GB and a
+#: minute of checks; the largest study shipped (roa) has 416.
+MAX_SWEEP_RUNS = 100_000
+
+
+def _axis_count(ax) -> int:
+    """The number of points an axis makes, read from its raw mapping without expanding it
+    (a malformed axis counts 1: _axis reports it)."""
+    if not isinstance(ax, dict):
+        return 1
+    if "zip" in ax and isinstance(ax["zip"], list):
+        return max([_axis_count(a) for a in ax["zip"]] or [1])
+    for kind in ("latin_hypercube", *RANDOM_KINDS, "linspace", "logspace"):
+        m = ax.get(kind)
+        if isinstance(m, dict):
+            num = m.get("num")
+            return num if isinstance(num, int) and not isinstance(num, bool) and num > 0 else 1
+    vals = ax.get("values")
+    return len(vals) if isinstance(vals, list) and vals else 1
+
+
+def load_spec(source: str | Path, text: str | None = None, force: bool = False) -> Spec:
     """Reads a SPEC file (or `text`, with relative base paths taken from `source`'s folder),
     builds every run and validates each generated scenario.
+
+    The file is read as a scenario is (scenario.yaml_data: duplicate keys and alias expansion
+    refused); the run count is taken from the axes before any is expanded and refused above
+    MAX_SWEEP_RUNS; each run's scenario passes validate (its cost bounds too). `force` lifts
+    both bounds.
 
     Raises:
         SpecError: naming the key, axis or field, and what is allowed.
     """
     source = Path(source)
-    where = f"SPEC '{source}'"
+    where = f"SPEC '{printable(str(source))}'"
     if text is None:
-        if not source.is_file():
-            raise SpecError(f"SPEC file '{source}' does not exist")
-        text = source.read_text()
+        try:
+            text = read_text_file(source, "SPEC file")
+        except ScenarioError as e:
+            raise SpecError(str(e)) from None
     raw = _yaml_load(text, where)
     if not isinstance(raw, dict):
         raise SpecError(f"{where} must be a mapping with keys {', '.join(SPEC_KEYS)}")
     for k in raw:
         if k not in SPEC_KEYS:
-            raise SpecError(f"{where}: unknown key '{k}'; allowed: {', '.join(SPEC_KEYS)}")
+            raise SpecError(f"{where}: unknown key '{printable(str(k))}'; allowed: "
+                            f"{', '.join(SPEC_KEYS)}")
     if "base" not in raw:
         raise SpecError(f"{where}: missing 'base' (a preset name or a scenario file)")
     name = raw.get("name") or source.stem
     if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9_.-]+", name):
-        raise SpecError(f"{where}: name must be letters, digits, '.', '_' or '-', got {name!r}")
-    base_ref = str(raw["base"])
+        raise SpecError(f"{where}: name must be letters, digits, '.', '_' or '-', got "
+                        f"{_short(name)}")
+    for key in ("base", "description", "study"):
+        if raw.get(key) is not None and not isinstance(raw[key], str):
+            raise SpecError(f"{where}: {key} must be a string, got {_short(raw[key])}")
+    base_ref = raw["base"]
     base_path = source.parent / base_ref
     try:
         base = load_scenario(base_path if base_path.suffix in (".yaml", ".yml")
-                             and base_path.is_file() else base_ref)
+                             and base_path.exists() else base_ref)
     except ScenarioError as e:
         raise SpecError(f"{where}: base: {e}") from None
     base.simulation.progress = False
     fixed = raw.get("set") or {}
     if not isinstance(fixed, dict):
-        raise SpecError(f"{where}: 'set' must map field paths to values, got {fixed!r}")
+        raise SpecError(f"{where}: 'set' must map field paths to values, got {_short(fixed)}")
+    fixed_keys = {}
     try:
         for p, v in fixed.items():
+            parse_path(p)
+            fixed_keys[field_key(base, p)] = p
             set_field(base, p, v, check=False)  # validated with the axes' values, per run
     except ScenarioError as e:
         raise SpecError(f"{where}: set: {e}") from None
     axes_raw = raw.get("axes")
     if not isinstance(axes_raw, list) or not axes_raw:
         raise SpecError(f"{where}: 'axes' must be a non-empty list of axes")
-    axes, paths = [], []
+    counts = [_axis_count(ax) for ax in axes_raw]
+    total = math.prod(counts)
+    if total > MAX_SWEEP_RUNS and not force:
+        raise SpecError(f"{where}: the axes make {' x '.join(map(str, counts))} = {total:.3g} "
+                        f"runs, more than the limit of {MAX_SWEEP_RUNS:.0e}: fewer points per "
+                        "axis (or rerun with --force)")
+    axes, paths, keys = [], [], {}
     for k, ax in enumerate(axes_raw):
         ps, pts = _axis(ax, f"{where}: axes[{k}]")
         for p in ps:
-            if p in paths:
-                raise SpecError(f"{where}: axes[{k}]: '{p}' is varied by two axes")
+            label = f"axes[{k}] ('{p}')"
+            try:
+                key = field_key(base, p)
+            except ScenarioError as e:
+                raise SpecError(f"{where}: {label}: {e}") from None
+            for other, other_label in [*keys.items(), *((fk, f"set '{fp}'")
+                                                        for fk, fp in fixed_keys.items())]:
+                if key[:len(other)] == other or other[:len(key)] == key:
+                    raise SpecError(f"{where}: {label} addresses the same field as "
+                                    f"{other_label}; vary each field in one axis only")
+            keys[key] = label
         paths += ps
         axes.append(pts)
     study = raw.get("study")
     if study is not None and study not in study_names():
-        raise SpecError(f"{where}: study '{study}' has no figures; studies: "
+        raise SpecError(f"{where}: study '{printable(study)}' has no figures; studies: "
                         f"{', '.join(study_names())} (or leave 'study' out)")
     spec = Spec(name=name, description=str(raw.get("description") or ""), base=base,
                 fixed=dict(fixed), axes=axes, paths=paths, study=study, source=text)
-    _make_runs(spec, where)
+    _make_runs(spec, where, force)
     return spec
 
 
@@ -429,7 +483,7 @@ def input_hash(yaml_text: str, seed: str = "") -> str:
     return h.hexdigest()
 
 
-def _make_runs(spec: Spec, where: str) -> None:
+def _make_runs(spec: Spec, where: str, force: bool = False) -> None:
     seen = set()
     for combo in _combos(spec.axes):
         values = {k: v for p in combo for k, v in p.values.items()}
@@ -438,16 +492,18 @@ def _make_runs(spec: Spec, where: str) -> None:
         try:
             for path, v in values.items():
                 set_field(s, path, v, check=False)
-            validate(s)
+            validate(s, force=force)
             values = {path: get_field(s, path) for path in values}  # as the run sees them
-        except ScenarioError as e:
+            # The runs share the SPEC's name: the hash covers what a run depends on, not its
+            # place in the sweep, so reordering the axes or growing a grid keeps the finished
+            # runs.
+            s.name = spec.name
+            text = scenario_yaml(s)
+        except (ScenarioError, TypeError, AttributeError, IndexError) as e:
             shown = ", ".join(f"{k} = {_short(v)}" for k, v in values.items())
+            first = (str(e).strip().splitlines() or [type(e).__name__])[0]
             raise SpecError(f"{where}: run {len(spec.runs) + spec.duplicates} ({shown}): "
-                            f"{e}") from None
-        # The runs share the SPEC's name: the hash covers what a run depends on, not its place
-        # in the sweep, so reordering the axes or growing a grid keeps the finished runs.
-        s.name = spec.name
-        text = scenario_yaml(s)
+                            f"{printable(first)}") from None
         h = input_hash(text, seed)
         if h in seen:
             spec.duplicates += 1
@@ -457,8 +513,11 @@ def _make_runs(spec: Spec, where: str) -> None:
 
 
 def _short(v) -> str:
-    t = json.dumps(v)
-    return t if len(t) <= 40 else t[:37] + "..."
+    try:
+        t = json.dumps(v)
+    except (TypeError, ValueError):
+        t = repr(v)
+    return printable(t if len(t) <= 40 else t[:37] + "...")
 
 
 # ----------------------------------------------------------------------------------------------

@@ -22,11 +22,14 @@ import pytest
 import drake_pinch.sweep as sweep_module
 from drake_pinch.cli import main
 from drake_pinch.sweep import (
+    MAX_SWEEP_RUNS,
     METRICS,
     OutInUse,
     OutLock,
     RunLost,
+    SpecError,
     Table,
+    load_spec,
     read_table,
 )
 
@@ -97,6 +100,107 @@ def _alive(pid: int) -> bool:
             return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
     except OSError:
         return False
+
+
+# --- SPEC files loaded as safely and strictly as scenarios ------------------------------------
+def _laughs(levels=9) -> str:
+    """An alias of an alias of ... (10**levels strings from a few hundred bytes)."""
+    text = "&a1 [x, x, x, x, x, x, x, x, x, x]"
+    for k in range(2, levels + 1):
+        text = f"&a{k} [{text}, " + ", ".join([f"*a{k - 1}"] * 9) + "]"
+    return text
+
+
+LAUGHS = _laughs()
+
+
+@pytest.mark.parametrize("body, expected", [
+    (f"description: {LAUGHS}\naxes: [{{path: object.mass, values: [0.04]}}]",
+     "the YAML expands to more than 1e+06 values"),
+    (f"set: {{description: {LAUGHS}}}\naxes: [{{path: object.mass, values: [0.04]}}]",
+     "the YAML expands to more than 1e+06 values"),
+    (f"axes: [{{path: object.mass, values: {LAUGHS}}}]",
+     "the YAML expands to more than 1e+06 values"),
+    (f"study: {LAUGHS}\naxes: [{{path: object.mass, values: [0.04]}}]",
+     "the YAML expands to more than 1e+06 values"),
+    ("axes: [{path: object.mass, values: [0.04]}]\naxes: [{path: tips.friction, "
+     "values: [1.0]}]", "duplicate key 'axes' at line 4 (first at line 3)"),
+    ("axes:\n  - path: object.mass\n    values: [0.04]\n    values: [0.05]",
+     "duplicate key 'axes[0].values' at line 6 (first at line 5)"),
+    ("axes:\n  - {path: object.mass, linspace: {start: 0.02, stop: 0.08, num: 1000}}\n"
+     "  - {path: object.vertices, random_polygon: {num: 100000000, seed: 1, vertices: [5, 9],"
+     " half_width: [0.008, 0.011], half_height: [0.012, 0.022]}}",
+     "the axes make 1000 x 100000000 = 1e+11 runs, more than the limit of 1e+05: fewer points "
+     "per axis (or rerun with --force)"),
+    ("axes:\n  - {path: 'initial.contact_heights[0]', values: [0.004]}\n"
+     "  - {path: 'initial.contact_heights[-2]', values: [0.003]}",
+     "axes[1] ('initial.contact_heights[-2]') addresses the same field as axes[0] "
+     "('initial.contact_heights[0]')"),
+    ("axes:\n  - {path: initial.contact_heights, values: [[0.004, -0.004]]}\n"
+     "  - {path: 'initial.contact_heights[1]', values: [0.003]}",
+     "axes[1] ('initial.contact_heights[1]') addresses the same field as axes[0]"),
+    ("set: {tips.friction: 0.8}\naxes: [{path: tips.friction, values: [1.0]}]",
+     "axes[0] ('tips.friction') addresses the same field as set 'tips.friction'"),
+    ("axes: [{path: tips, values: [1]}]",
+     "tips is a section, not a value (its fields: damping, friction,"),
+    ("set: {simulation.plant.time_step: fast}\naxes: [{path: object.mass, values: [0.04]}]",
+     "set: simulation.plant.time_step must be a number, got 'fast' (str)"),
+    ("axes: [{path: simulation.plant.time_step, values: [fast]}]",
+     "run 0 (simulation.plant.time_step = \"fast\"): simulation.plant.time_step must be a "
+     "number, got 'fast'"),
+    ("axes: [{path: simulation.simulator.use_error_control, values: [3]}]",
+     "simulation.simulator.use_error_control must be true or false, got 3"),
+    ("axes: [{path: object.mass, values: [0.04, -1]}]",
+     "run 1 (object.mass = -1): object.mass must be a positive number, got -1.0"),
+    ("set: {simulation.backend: rolling}\naxes: [{path: simulation.log_period, values: "
+     "[1e-9]}]", "logged samples, more than the limit"),
+], ids=["laughs description", "laughs set", "laughs values", "laughs study", "duplicate axes",
+        "duplicate in an axis", "run count", "[0] and [-2]", "list and item", "set and axis",
+        "a section", "Drake field type (set)", "Drake field type (axis)", "bool field",
+        "invalid value", "run cost"])
+def test_a_bad_spec_is_exit_2_naming_the_axis_and_field(tmp_path, capsys, body, expected):
+    spec = tmp_path / "spec.yaml"
+    spec.write_text("name: bad\nbase: paper-parallel\n" + body + "\n")
+    code = main(["sweep", str(spec), "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    _one_line(err, code, 2, expected)
+    assert f"SPEC '{spec}'" in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_the_run_count_bound_is_counted_before_expansion_and_lifted_by_force(tmp_path):
+    text = ("name: big\nbase: paper-parallel\naxes:\n"
+            "  - {path: object.mass, linspace: {start: 0.02, stop: 0.08, num: 400}}\n"
+            "  - {path: tips.friction, linspace: {start: 0.5, stop: 1.5, num: 300}}\n")
+    spec = tmp_path / "big.yaml"
+    spec.write_text(text)
+    t0 = time.monotonic()
+    with pytest.raises(SpecError, match="400 x 300 = 1.2e"):
+        load_spec(spec)
+    assert time.monotonic() - t0 < 5.0  # refused from the counts, nothing expanded
+    assert 400 * 300 > MAX_SWEEP_RUNS
+    small = tmp_path / "ok.yaml"
+    small.write_text(text.replace("num: 400", "num: 2").replace("num: 300", "num: 2"))
+    assert len(load_spec(small).runs) == 4
+    forced = tmp_path / "forced.yaml"
+    forced.write_text("name: f\nbase: paper-parallel\nset: {simulation.backend: rolling}\n"
+                      "axes: [{path: simulation.log_period, values: [1e-9]}]\n")
+    with pytest.raises(SpecError, match="logged samples"):
+        load_spec(forced)
+    assert len(load_spec(forced, force=True).runs) == 1
+
+
+@pytest.mark.parametrize("target, expected", [
+    ("folder", "SPEC file '{p}' is a folder"),
+    ("/dev/null", "SPEC file '/dev/null' is not a regular file"),
+    ("missing.yaml", "SPEC file '{p}' does not exist"),
+])
+def test_a_spec_path_that_is_not_a_file(tmp_path, capsys, target, expected):
+    p = target if target.startswith("/") else str(tmp_path / target)
+    if target == "folder":
+        Path(p).mkdir()
+    code = main(["sweep", p, "--out", str(tmp_path / "out")])
+    _one_line(capsys.readouterr().err, code, 2, expected.format(p=p))
 
 
 # --- one writer per table ---------------------------------------------------------------------
