@@ -76,6 +76,10 @@ def _port(text: str) -> int:
             from None
     if not 1 <= port <= 65535:
         raise argparse.ArgumentTypeError(f"must be a port number in 1-65535, got {port}")
+    if port < 1024:  # Drake's Meshcat refuses them, whoever runs it
+        raise argparse.ArgumentTypeError(
+            f"port {port} is privileged (below 1024) and Meshcat does not open such ports; "
+            "use 1024-65535, or leave --port out for the first free one from 7000")
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
         probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # TIME_WAIT is free
         try:
@@ -120,10 +124,30 @@ def _html_file(text: str) -> str:
     return text
 
 
+def _long_name(out: Path, option: str) -> str | None:
+    """Why `out` cannot be a path on this file system (a part longer than NAME_MAX), or None."""
+    try:
+        name_max = os.pathconf(".", "PC_NAME_MAX")
+    except (OSError, ValueError):
+        name_max = 255
+    long = [p for p in out.parts if len(os.fsencode(p)) > name_max]
+    if long:
+        return (f"{option}: the name '{long[0][:40]}...' is {len(os.fsencode(long[0]))} bytes "
+                f"long; this file system allows at most {name_max}")
+    return None
+
+
 def _output_folder(out: Path, option: str) -> str | None:
     """Makes `out` (parents too) and probes that files can be written there; returns why
     not, or None. Called before a run, so that a bad --out does not waste it."""
-    if out.exists() and not out.is_dir():
+    why = _long_name(out, option)
+    if why:
+        return why
+    try:
+        exists_not_dir = out.exists() and not out.is_dir()
+    except OSError as e:
+        return f"{option} '{out}' cannot be used as an output folder: {e.strerror}"
+    if exists_not_dir:
         return f"{option} '{out}' is a file, not a folder"
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -209,8 +233,12 @@ def cmd_run(args) -> int:
         result = simulate(s, html=args.html)
     except ScenarioError as e:
         return _fail(str(e))
-    summary = metrics.save(result, out)
-    png = quicklook(result, out / "quicklook.png")
+    try:
+        summary = metrics.save(result, out)
+        png = quicklook(result, out / "quicklook.png")
+    except OSError as e:  # the run is lost, the previous result (written atomically) intact
+        return _fail(f"could not save: {e.strerror or e} (in {out}; a previous result there is "
+                     "unchanged)", EXIT_RUN_FAILED)
     print(metrics.format_report(summary))
     print(printable(f"wrote {out / 'result.npz'}, {out / 'summary.json'}, {png}"))
     if args.html:
@@ -330,6 +358,9 @@ def cmd_sweep(args) -> int:
     except SpecError as e:
         return _fail(str(e))
     out = Path(args.out) if args.out else Path("runs") / f"sweep-{spec.name}"
+    why = _long_name(out, "--out")
+    if why:
+        return _fail(why)
     jobs = args.jobs or max(1, os.cpu_count() or 1)
     _stop_signals_interrupt()
     try:
@@ -404,7 +435,7 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--realtime-rate", type=_realtime_rate, default=1.0,
                    help="target simulated seconds per wall-clock second, > 0 (0: as fast as "
                         "possible; default 1)")
-    v.add_argument("--max-time", type=float,
+    v.add_argument("--max-time", type=_nonnegative_seconds,
                    help="stop after this many simulated seconds (default: run until Stop "
                         "or Ctrl-C)")
     v.set_defaults(func=cmd_view, transition=False, duration=None, no_progress=True)

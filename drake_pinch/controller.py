@@ -57,7 +57,10 @@ class PinchController(LeafSystem):
 
     def _calc(self, context, output: BasicVector, k_v: float):
         fd = self._fd.Eval(context)[0] if self._fd.HasValue(context) else self.f_d
-        controller_torques(self._state.Eval(context), self._gamma.Eval(context)[0], fd,
+        gamma = self._gamma.Eval(context)[0]
+        if not (abs(gamma) < math.pi and fd > 0):  # a source wired from Python, checked
+            _input_out_of_range(gamma, fd, context.get_time())  # at its first sample
+        controller_torques(self._state.Eval(context), gamma, fd,
                            self._params, k_v, output.get_mutable_value())
 
     def _calc_spring(self, context, output: BasicVector):
@@ -65,6 +68,20 @@ class PinchController(LeafSystem):
 
     def _calc_torque(self, context, output: BasicVector):
         self._calc(context, output, self.k_v)
+
+
+def _input_out_of_range(gamma: float, fd: float, t: float) -> None:
+    """Raises ScenarioError for a γ_s outside (-π, π) rad (V of eq. (32) is positive definite
+    only there; the usual cause is a value in degrees) or an f_d that is not > 0 N."""
+    from .scenario import ScenarioError
+
+    if not abs(gamma) < math.pi:
+        raise ScenarioError(
+            f"γ_s = {gamma:g} rad at t = {t:g} s, outside (-π, π): the controller's gamma_s "
+            f"input is in radians; did you pass degrees? ({gamma:g}° = "
+            f"{math.radians(gamma):.4g} rad)")
+    raise ScenarioError(f"f_d = {fd:g} N at t = {t:g} s: the controller's f_d input must be a "
+                        "force > 0 N")
 
 
 @njit

@@ -285,9 +285,11 @@ class Scenario:
 #: Cost bounds (validate refuses more unless force=True; `drake-pinch run --force`).
 #: 5e7 plant steps: ~2.3 days at the measured ~250 hydroelastic steps per wall second.
 MAX_PLANT_STEPS = 5e7
-#: 5e6 logged samples: ~40 doubles per sample over all loggers, ~1.6 GB (Drake's logs grow by
-#: doubling, so up to twice that while running).
-MAX_LOG_SAMPLES = 5e6
+#: 1e6 logged samples (1000 s at the default 1 ms): ~40 doubles per sample over all loggers,
+#: ~0.3 GB, up to several times that while running and saving (Drake's logs grow by doubling;
+#: the Result and the metrics copy them). 5e6 (a 5 s rolling run at log_period 1e-6) was killed
+#: for memory on a 24 GiB machine.
+MAX_LOG_SAMPLES = 1e6
 #: Tetrahedra of one soft tip's mesh: 8**7 ≈ 2.1e6 (refinement level 6, see tip_tetrahedra),
 #: 1/64 of level 8 (Drake's cap, 1.3e8), which took 3.4 GB: ~55 MB.
 MAX_TIP_TETRAHEDRA = 8**7
@@ -324,6 +326,13 @@ def _check_cost(s: Scenario) -> None:
     if steps > MAX_PLANT_STEPS:
         raise ScenarioError(f"{how} = {steps:.3g} plant steps, more than the limit of "
                             f"{MAX_PLANT_STEPS:.0e}: shorten the run or lengthen the step{hint}")
+    if s.digital.sample_period > 0:  # each sample of the digital loop is a discrete update
+        samples = m.duration / s.digital.sample_period
+        if samples > MAX_PLANT_STEPS:
+            raise ScenarioError(
+                f"simulation.duration / digital.sample_period = {samples:.3g} controller "
+                f"samples, more than the limit of {MAX_PLANT_STEPS:.0e}: lengthen the sample "
+                f"period (the hardware's is 1e-3 s) or shorten the run{hint}")
     period = max(m.log_period, m.plant.time_step) if discrete else m.log_period
     samples = m.duration / period
     if samples > MAX_LOG_SAMPLES:
@@ -641,6 +650,8 @@ def validate(s: Scenario, force: bool = False) -> Scenario:
         for k, v in enumerate(o.vertices):
             if len(v) != 2:
                 raise ScenarioError(f"object.vertices[{k}] must be [x, y], got {v}")
+    if o.shape == "mesh" and o.mesh:
+        _check_mesh(Path(o.mesh))  # before the profile reads it
     try:
         profile_for(o)
     except ValueError as e:
@@ -696,6 +707,7 @@ def validate(s: Scenario, force: bool = False) -> Scenario:
         raise ScenarioError(f"simulation.simulator.integration_scheme "
                             f"'{m.simulator.integration_scheme}' is unknown; allowed: "
                             f"{', '.join(schemes)}")
+    _check_run_inputs(s)
     _validate_hand_and_digital(s)
     _check_settle(m.settle)
     if not force:
@@ -991,6 +1003,71 @@ def _validate_hand_and_digital(s: Scenario) -> None:
         if getattr(d, name) and d.sample_period <= 0:
             raise ScenarioError(
                 f"digital.{name} needs a sampled controller: set digital.sample_period > 0")
+
+
+#: An object thinner than this (m, z extent) is narrower than the hydroelastic contact patch
+#: (radius ~6.6 mm at f_d = 4 N with the default tips, docs/design.md): the patch runs off its
+#: faces and the contact law no longer holds.
+MIN_OBJECT_THICKNESS = 0.013
+
+
+def _check_run_inputs(s: Scenario) -> None:
+    """Checks a run depends on that the field-by-field checks miss: the tip radius against
+    the fingers' geometry, the object's thickness against the contact patch, the digital
+    loop's seed (a mesh object's file: _check_mesh, called before the profile reads it)."""
+    t, o, d = s.tips, s.object, s.digital
+    shortest = min(s.fingers.lengths)
+    if t.radius > shortest:
+        raise ScenarioError(
+            f"tips.radius {t.radius:g} m is outside the range the fingers allow, (0, "
+            f"{shortest:g}] m (no larger than the shortest link, fingers.lengths): tips.radius "
+            f"is in metres ({t.radius * 1e3:g} mm given; 10 mm is 0.01)")
+    planar = o.shape not in SHAPES_3D
+    if s.simulation.backend == "hydroelastic" and planar and o.thickness < MIN_OBJECT_THICKNESS:
+        raise ScenarioError(
+            f"object.thickness {o.thickness:g} m is thinner than the hydroelastic contact "
+            f"patch (~{MIN_OBJECT_THICKNESS * 1e3:.0f} mm across, docs/design.md): use at least "
+            f"{MIN_OBJECT_THICKNESS:g} m")
+    if isinstance(d.seed, bool) or not isinstance(d.seed, int) or not 0 <= d.seed < 2**32:
+        raise ScenarioError(f"digital.seed must be a whole number in 0..2**32-1, got "
+                            f"{_show(d.seed)}")
+
+
+def _check_mesh(path: Path) -> None:
+    """A mesh object's .obj: a file (not a folder), with vertices that enclose a volume."""
+    shown = printable(str(path))
+    if path.is_dir():
+        raise ScenarioError(f"object.mesh '{shown}' is a folder; give a .obj file")
+    if not path.is_file():
+        return  # named by _validate_hand_and_digital
+    try:
+        lines = path.read_text(errors="replace").splitlines()
+    except OSError as e:
+        raise ScenarioError(f"object.mesh '{shown}' cannot be read: {e.strerror}") from None
+    pts = []
+    for k, line in enumerate(lines, 1):
+        if line.startswith("v "):
+            try:
+                pts.append([float(x) for x in line.split()[1:4]])
+            except ValueError:
+                raise ScenarioError(f"object.mesh '{shown}' line {k}: a vertex must be "
+                                    "'v x y z' (numbers)") from None
+    P = np.array(pts, dtype=float).reshape(-1, 3) if pts else np.zeros((0, 3))
+    if len(P) < 4:
+        raise ScenarioError(f"object.mesh '{shown}' has {len(P)} vertices: a solid needs at "
+                            "least 4 not in one plane")
+    if not np.all(np.isfinite(P)):
+        raise ScenarioError(f"object.mesh '{shown}' has a vertex that is not a finite number")
+    from scipy.spatial import ConvexHull, QhullError
+
+    try:
+        volume = ConvexHull(P).volume
+    except QhullError:
+        volume = 0.0
+    extent = float(np.max(np.ptp(P, axis=0)))
+    if not volume > 1e-9 * max(extent, 1e-12) ** 3:
+        raise ScenarioError(f"object.mesh '{shown}' is flat (its vertices enclose no volume): "
+                            "give a solid, convex mesh in metres")
 
 
 def _check_settle(st: Settle) -> None:

@@ -29,12 +29,15 @@ validated before anything runs; a bad SPEC raises :class:`SpecError` naming the 
 
 Runs: each worker receives its scenario as YAML text (``yaml_dump_typed``) and builds its own
 diagram, so nothing of pydrake is pickled. A run's input hash is the SHA-256 of that text (plus
-its seed, for sampled axes). Rows are appended to ``results.csv`` as runs finish (one write,
-flush and fsync per row); ``resume`` skips every hash already in the table and drops a last line
-cut short by a kill. Runs that raise, diverge or lose the grasp are rows with their status and
-message; they never stop the sweep. The ``index`` column is the run's place in the SPEC that
-ran it; a row is identified by its hash (a resumed SPEC may list the same axes in another
-order, and then numbers its new runs its own way).
+its seed, for sampled axes). Rows are appended to ``results.csv`` as runs finish (one write
+and fsync per row, taken back if it fails); ``resume`` skips every hash already in the table
+and drops a last line cut short by a kill. Runs that raise on their own input, diverge or lose
+the grasp are rows with their status and message; they never stop the sweep. A run the machine
+or the cluster failed (no space, a killed worker, a lost scheduler) is no row: the sweep stops
+with RunLost and ``resume`` runs it again. One sweep at a time writes a folder (OutLock). The
+format, the bounds and the exit codes for users: docs/sweeps.md. The ``index`` column is the
+run's place in the SPEC that ran it; a row is identified by its hash (a resumed SPEC may list
+the same axes in another order, and then numbers its new runs its own way).
 
 The table is CSV only. Parquet (pyarrow, a ~40 MB wheel) was left out: a Parquet file is
 written whole, so it cannot take the one-fsync'ed-row-per-finished-run appends that make a

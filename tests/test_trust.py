@@ -217,7 +217,7 @@ def test_encoding_error_names_the_file(tmp_path, capsys, no_run):
      "tips.resolution_hint 0.0001 m meshes each tip with ~1.3e+08 tetrahedra, more than the "
      "limit of 2.1e+06"),
     ("simulation: {duration: 2e4, log_period: 1e-3, backend: rolling}",
-     "= 2e+07 logged samples, more than the limit of 5e+06"),
+     "= 2e+07 logged samples, more than the limit of 1e+06"),
 ])
 def test_absurd_cost_is_refused_unless_forced(tmp_path, capsys, no_run, yaml_text, expected):
     path = tmp_path / "costly.yaml"
@@ -376,9 +376,9 @@ def test_privileged_port(tmp_path):
     p = _cli_unprivileged(["view", "paper-parallel", "--port", "80"], tmp_path)
     assert p.returncode == 2, p.stderr
     assert p.stderr.strip() == (
-        "drake-pinch: error: argument --port: port 80 cannot be opened on localhost: permission "
-        "denied (ports below 1024 need administrator rights); leave --port out for the first "
-        "free one from 7000")
+        "drake-pinch: error: argument --port: port 80 is privileged (below 1024) and Meshcat "
+        "does not open such ports; use 1024-65535, or leave --port out for the first free one "
+        "from 7000")
 
 
 def test_port_in_use(capsys, no_run):
