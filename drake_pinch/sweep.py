@@ -702,7 +702,9 @@ WATCHDOG_PERIOD_S = 1.0
 def _die_with_parent(parent: int) -> None:
     """Linux's parent-death signal (prctl PR_SET_PDEATHSIG: SIGTERM, so _worker_exit cleans
     up), and a watchdog thread that polls the parent's pid, for other systems and for a
-    main thread that does not get to run the signal handler."""
+    main thread that does not get to run the signal handler. The signal fires when the
+    parent's thread that started the worker ends: the pools here are driven from the main
+    thread (ProcessPoolExecutor starts spawn workers in the thread that submits)."""
     import signal
     import threading
 

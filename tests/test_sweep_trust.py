@@ -341,6 +341,26 @@ def test_sigkill_of_a_sweep_leaves_no_worker_and_the_lock_free(tmp_path):
 
 
 @pytest.mark.skipif(not os.path.isdir("/proc"), reason="reads the process table from /proc")
+def test_a_killed_pool_worker_is_exit_3_not_a_row(tmp_path):
+    """A worker process killed under its run (the OOM killer, an operator): the machine lost
+    the run, so it is no row; exit 3 with the --resume hint; the rows before it are whole."""
+    spec = _spec(tmp_path, duration=30.0, values="[0, 10]")
+    out = tmp_path / "out"
+    proc = _cli("sweep", spec, "--jobs", "1", "--out", str(out))
+    _wait(lambda: len(_children(proc.pid)) >= 1, proc, what="a worker")
+    time.sleep(4.0)  # the worker imports pydrake and starts its run
+    for w in _children(proc.pid):
+        with open(f"/proc/{w}/cmdline", "rb") as fh:
+            if b"resource_tracker" not in fh.read():
+                os.kill(w, signal.SIGKILL)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 3, err
+    last = err.strip().splitlines()[-1]
+    assert "a worker process died" in last and "--resume" in last and "Traceback" not in err
+    assert read_table(out / "results.csv") == []  # the header only: no row for a lost run
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc"), reason="reads the process table from /proc")
 def test_sigterm_of_a_sweep_of_generated_models_leaves_no_model_folder(tmp_path):
     """Generated models (another object mass than the shipped file's) live in a temporary
     folder per worker; SIGTERM of the sweep stops the workers and removes those folders."""
