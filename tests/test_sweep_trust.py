@@ -528,3 +528,17 @@ def test_lost_workers_and_a_lost_scheduler_are_never_a_silent_wait_nor_exit_0(tm
             err.strip().splitlines()[-1], err
     finally:
         _stop(procs[::-1])
+
+
+def test_the_documented_example_is_the_file_and_the_tested_sweep(tmp_path):
+    """docs/sweeps.md shows docs/example-sweep.yaml verbatim, and its runs are test_sweep.py's
+    SMALL sweep (whose physics that file checks: four static grasps at f_d = 4 N)."""
+    from test_sweep import SMALL
+
+    docs = Path(__file__).resolve().parent.parent / "docs"
+    example = docs / "example-sweep.yaml"
+    assert example.read_text() in (docs / "sweeps.md").read_text()
+    small = tmp_path / "small.yaml"
+    small.write_text(SMALL)
+    assert [r.values for r in load_spec(example).runs] == \
+        [r.values for r in load_spec(small).runs]
