@@ -315,6 +315,12 @@ def cmd_reproduce(args) -> int:
             statuses = reproduce(out, backends, jobs, html=args.html, only=args.only)
     except ValueError as e:
         return _fail(str(e))
+    except RuntimeError as e:  # sweep.RunLost: a worker process died under its case
+        from .sweep import RunLost
+
+        if not isinstance(e, RunLost):
+            raise
+        return _fail(str(e), EXIT_RUN_FAILED)
     bad = {k: v for k, v in statuses.items() if v != "ok"}
     print(f"wrote the figures, summary.md and summary.csv to {printable(out)}")
     if bad:
