@@ -56,6 +56,18 @@ def _realtime_rate(text: str) -> float:
     return value
 
 
+def _nonnegative_seconds(text: str) -> float:
+    """A finite number of seconds >= 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value >= 0):
+        raise argparse.ArgumentTypeError(f"must be a finite number of seconds >= 0, got "
+                                         f"{text!r}")
+    return value
+
+
 def _port(text: str) -> int:
     """A TCP port in 1-65535 that can be opened on localhost now (Meshcat opens it later)."""
     try:
@@ -65,6 +77,10 @@ def _port(text: str) -> int:
             from None
     if not 1 <= port <= 65535:
         raise argparse.ArgumentTypeError(f"must be a port number in 1-65535, got {port}")
+    if port < 1024:  # Drake's Meshcat refuses them, whoever runs it
+        raise argparse.ArgumentTypeError(
+            f"port {port} is privileged (below 1024) and Meshcat does not open such ports; "
+            "use 1024-65535, or leave --port out for the first free one from 7000")
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
         probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # TIME_WAIT is free
         try:
@@ -109,10 +125,30 @@ def _html_file(text: str) -> str:
     return text
 
 
+def _long_name(out: Path, option: str) -> str | None:
+    """Why `out` cannot be a path on this file system (a part longer than NAME_MAX), or None."""
+    try:
+        name_max = os.pathconf(".", "PC_NAME_MAX")
+    except (OSError, ValueError):
+        name_max = 255
+    long = [p for p in out.parts if len(os.fsencode(p)) > name_max]
+    if long:
+        return (f"{option}: the name '{long[0][:40]}...' is {len(os.fsencode(long[0]))} bytes "
+                f"long; this file system allows at most {name_max}")
+    return None
+
+
 def _output_folder(out: Path, option: str) -> str | None:
     """Makes `out` (parents too) and probes that files can be written there; returns why
     not, or None. Called before a run, so that a bad --out does not waste it."""
-    if out.exists() and not out.is_dir():
+    why = _long_name(out, option)
+    if why:
+        return why
+    try:
+        exists_not_dir = out.exists() and not out.is_dir()
+    except OSError as e:
+        return f"{option} '{out}' cannot be used as an output folder: {e.strerror}"
+    if exists_not_dir:
         return f"{option} '{out}' is a file, not a folder"
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -198,8 +234,12 @@ def cmd_run(args) -> int:
         result = simulate(s, html=args.html)
     except ScenarioError as e:
         return _fail(str(e))
-    summary = metrics.save(result, out)
-    png = quicklook(result, out / "quicklook.png")
+    try:
+        summary = metrics.save(result, out)
+        png = quicklook(result, out / "quicklook.png")
+    except OSError as e:  # the run is lost, the previous result (written atomically) intact
+        return _fail(f"could not save: {e.strerror or e} (in {out}; a previous result there is "
+                     "unchanged)", EXIT_RUN_FAILED)
     print(metrics.format_report(summary))
     print(printable(f"wrote {out / 'result.npz'}, {out / 'summary.json'}, {png}"))
     if args.html:
@@ -276,6 +316,12 @@ def cmd_reproduce(args) -> int:
             statuses = reproduce(out, backends, jobs, html=args.html, only=args.only)
     except ValueError as e:
         return _fail(str(e))
+    except RuntimeError as e:  # sweep.RunLost: a worker process died under its case
+        from .sweep import RunLost
+
+        if not isinstance(e, RunLost):
+            raise
+        return _fail(str(e), EXIT_RUN_FAILED)
     bad = {k: v for k, v in statuses.items() if v != "ok"}
     print(f"wrote the figures, summary.md and summary.csv to {printable(out)}")
     if bad:
@@ -296,7 +342,16 @@ def _description() -> str:
 def cmd_sweep(args) -> int:
     import os
 
-    from .sweep import EngineError, SpecError, load_spec, study_spec, sweep
+    from .sweep import (
+        NO_WORKERS_TIMEOUT_S,
+        EngineError,
+        OutInUse,
+        RunLost,
+        SpecError,
+        load_spec,
+        study_spec,
+        sweep,
+    )
 
     if bool(args.spec) == bool(args.study):
         return _fail("give a SPEC file or --study NAME (one of them)")
@@ -305,17 +360,25 @@ def cmd_sweep(args) -> int:
     if args.scheduler and args.engine != "dask":
         return _fail("--scheduler needs --engine dask")
     try:
-        spec = study_spec(args.study) if args.study else load_spec(args.spec)
+        spec = study_spec(args.study) if args.study else load_spec(args.spec,
+                                                                      force=args.force)
     except SpecError as e:
         return _fail(str(e))
     out = Path(args.out) if args.out else Path("runs") / f"sweep-{spec.name}"
+    why = _long_name(out, "--out")
+    if why:
+        return _fail(why)
     jobs = args.jobs or max(1, os.cpu_count() or 1)
     _stop_signals_interrupt()
     try:
         outcome = sweep(spec, out, engine=args.engine, jobs=jobs, scheduler=args.scheduler,
-                        resume=args.resume, keep_runs=args.keep_runs)
-    except (SpecError, EngineError) as e:
+                        resume=args.resume, keep_runs=args.keep_runs,
+                        worker_timeout=NO_WORKERS_TIMEOUT_S if args.worker_timeout is None
+                        else args.worker_timeout)
+    except (SpecError, EngineError, OutInUse) as e:
         return _fail(str(e))
+    except RunLost as e:
+        return _fail(str(e), EXIT_RUN_FAILED)
     except OSError as e:
         return _fail(f"--out '{out}' cannot be used as an output folder: {e}")
     except KeyboardInterrupt:
@@ -379,7 +442,7 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--realtime-rate", type=_realtime_rate, default=1.0,
                    help="target simulated seconds per wall-clock second, > 0 (0: as fast as "
                         "possible; default 1)")
-    v.add_argument("--max-time", type=float,
+    v.add_argument("--max-time", type=_nonnegative_seconds,
                    help="stop after this many simulated seconds (default: run until Stop "
                         "or Ctrl-C)")
     v.set_defaults(func=cmd_view, transition=False, duration=None, no_progress=True)
@@ -404,9 +467,15 @@ def build_parser() -> argparse.ArgumentParser:
                          "unused)")
     rp.set_defaults(func=cmd_reproduce)
 
-    sw = sub.add_parser("sweep", parents=[common],
-                        help="run a scenario over axes of any field, into one table")
-    sw.add_argument("spec", nargs="?", help="a sweep SPEC (YAML); see drake_pinch/sweep.py")
+    sw = sub.add_parser(
+        "sweep", parents=[common], help="run a scenario over axes of any field, into one table",
+        description="Runs a scenario over axes of any field into OUT/results.csv. The SPEC "
+                    "format, a runnable example, the bounds, the lock on OUT and what --resume "
+                    "runs again: docs/sweeps.md. Exit codes: 0 every run has its row, 2 bad "
+                    "input (nothing ran), 3 stopped by the machine, the cluster or a signal "
+                    "(rerun with --resume).")
+    sw.add_argument("spec", nargs="?",
+                    help="a sweep SPEC (YAML; the format: docs/sweeps.md)")
     sw.add_argument("--study", help="a study shipped with the package: roa, robustness, gains")
     sw.add_argument("--engine", choices=("local", "dask"), default="local",
                     help="local process pool (default) or Dask distributed")
@@ -419,6 +488,12 @@ def build_parser() -> argparse.ArgumentParser:
                     help="continue the table in --out: skip every run already in it")
     sw.add_argument("--keep-runs", action="store_true",
                     help="also save each run's result.npz + summary.json under OUT/runs/")
+    sw.add_argument("--force", action="store_true",
+                    help="run even when the SPEC makes more runs than the limit (10^5) or a "
+                         "run exceeds the cost bounds of 'run' (see docs/sweeps.md)")
+    sw.add_argument("--worker-timeout", type=_nonnegative_seconds, default=None,
+                    metavar="S", help="--engine dask: stop (exit 3, for --resume) after S "
+                    "seconds with runs left and no worker (default 120)")
     sw.set_defaults(func=cmd_sweep)
 
     ls = sub.add_parser("list", parents=[common],

@@ -337,9 +337,11 @@ class Scenario:
 #: Cost bounds (validate refuses more unless force=True; `drake-pinch run --force`).
 #: 5e7 plant steps: ~2.3 days at the measured ~250 hydroelastic steps per wall second.
 MAX_PLANT_STEPS = 5e7
-#: 5e6 logged samples: ~40 doubles per sample over all loggers, ~1.6 GB (Drake's logs grow by
-#: doubling, so up to twice that while running).
-MAX_LOG_SAMPLES = 5e6
+#: 1e6 logged samples (1000 s at the default 1 ms): ~40 doubles per sample over all loggers,
+#: ~0.3 GB, up to several times that while running and saving (Drake's logs grow by doubling;
+#: the Result and the metrics copy them). 5e6 (a 5 s rolling run at log_period 1e-6) was killed
+#: for memory on a 24 GiB machine.
+MAX_LOG_SAMPLES = 1e6
 #: Tetrahedra of one soft tip's mesh: 8**7 ≈ 2.1e6 (refinement level 6, see tip_tetrahedra),
 #: 1/64 of level 8 (Drake's cap, 1.3e8), which took 3.4 GB: ~55 MB.
 MAX_TIP_TETRAHEDRA = 8**7
@@ -376,6 +378,13 @@ def _check_cost(s: Scenario) -> None:
     if steps > MAX_PLANT_STEPS:
         raise ScenarioError(f"{how} = {steps:.3g} plant steps, more than the limit of "
                             f"{MAX_PLANT_STEPS:.0e}: shorten the run or lengthen the step{hint}")
+    if s.digital.sample_period > 0:  # each sample of the digital loop is a discrete update
+        samples = m.duration / s.digital.sample_period
+        if samples > MAX_PLANT_STEPS:
+            raise ScenarioError(
+                f"simulation.duration / digital.sample_period = {samples:.3g} controller "
+                f"samples, more than the limit of {MAX_PLANT_STEPS:.0e}: lengthen the sample "
+                f"period (the hardware's is 1e-3 s) or shorten the run{hint}")
     period = max(m.log_period, m.plant.time_step) if discrete else m.log_period
     samples = m.duration / period
     if samples > MAX_LOG_SAMPLES:
@@ -526,6 +535,88 @@ def _duplicate_keys(text: str, where: str) -> None:
             todo.extend(reversed([(v, f"{path}[{i}]") for i, v in enumerate(node.value)]))
 
 
+#: Values a YAML text may expand to, aliases expanded (a scenario has ~150; a large sweep SPEC a
+#: few 10⁴): "billion laughs" (an alias of an alias of ...) is refused before anything expands.
+MAX_YAML_VALUES = 1_000_000
+
+
+def _expanded_size(text: str, where: str) -> None:
+    """Counts the values of PyYAML's node graph with every alias expanded, without expanding
+    any (each node counted once, its size memoised), and raises ScenarioError above
+    MAX_YAML_VALUES or on an alias that contains itself."""
+    try:
+        root = yaml.compose(text, Loader=yaml.SafeLoader)
+    except yaml.YAMLError:
+        return  # the raw load reports malformed YAML with its own message
+    if root is None:
+        return
+    size: dict[int, int] = {}
+    todo = [(root, False)]
+    open_nodes: set[int] = set()
+    while todo:
+        node, children_done = todo.pop()
+        key = id(node)
+        if key in size:
+            continue
+        kids = ([v for pair in node.value for v in pair] if isinstance(node, yaml.MappingNode)
+                else node.value if isinstance(node, yaml.SequenceNode) else [])
+        if children_done:
+            open_nodes.discard(key)
+            size[key] = 1 + sum(size[id(k)] for k in kids)
+            if size[key] > MAX_YAML_VALUES:
+                raise ScenarioError(
+                    f"{where}: the YAML expands to more than {MAX_YAML_VALUES:.0e} values "
+                    f"(aliases of aliases, near line {node.start_mark.line + 1}); write the "
+                    "values out")
+            continue
+        if key in open_nodes:
+            raise ScenarioError(f"{where}: an alias contains itself (near line "
+                                f"{node.start_mark.line + 1})")
+        open_nodes.add(key)
+        todo.append((node, True))
+        for k in kids:
+            if id(k) in open_nodes:
+                raise ScenarioError(f"{where}: an alias contains itself (near line "
+                                    f"{k.start_mark.line + 1})")
+            if id(k) not in size:
+                todo.append((k, False))
+
+
+def yaml_data(text: str, where: str):
+    """The data of a YAML text (pydrake's loader) behind the guards every file of the project
+    is read with: no key given twice in one mapping, aliases expanding to at most
+    MAX_YAML_VALUES values. Raises ScenarioError naming `where` (one line)."""
+    _duplicate_keys(text, where)
+    _expanded_size(text, where)
+    try:
+        return yaml_load_data(data=text)
+    except Exception as e:  # malformed YAML
+        first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        raise ScenarioError(f"{where} is not valid YAML: {printable(first)}") from None
+
+
+def read_text_file(path: Path, what: str) -> str:
+    """The UTF-8 text of a file a user names, or ScenarioError saying why not in one line:
+    missing, a folder, not a regular file (/dev/null, a pipe), unreadable, not UTF-8."""
+    shown = printable(str(path))
+    if path.is_dir():
+        raise ScenarioError(f"{what} '{shown}' is a folder; give a YAML file")
+    if not path.exists():
+        raise ScenarioError(f"{what} '{shown}' does not exist")
+    if not path.is_file():
+        raise ScenarioError(f"{what} '{shown}' is not a regular file (a device or a pipe); "
+                            "give a YAML file")
+    try:
+        data = path.read_bytes()
+    except OSError as e:
+        raise ScenarioError(f"{what} '{shown}' cannot be read: {e.strerror}") from None
+    try:
+        return data.decode("utf-8-sig")  # a byte-order mark is allowed
+    except UnicodeDecodeError as e:
+        raise ScenarioError(f"{what} '{shown}' is not UTF-8 text: byte 0x{data[e.start]:02x} "
+                            f"at offset {e.start}") from None
+
+
 def load_scenario(spec: str | Path, force: bool = False) -> Scenario:
     """Loads a preset (by name) or a YAML file and validates it (see :func:`validate` for
     `force`).
@@ -544,30 +635,14 @@ def load_scenario(spec: str | Path, force: bool = False) -> Scenario:
             raise ScenarioError(
                 f"'{shown}' is neither a preset ({', '.join(preset_names())}) nor a YAML file"
             )
-        if not path.is_file():
-            raise ScenarioError(f"scenario file '{shown}' does not exist")
+        text = read_text_file(path, "scenario file")
         where = f"file '{shown}'"
-        try:
-            data = path.read_bytes()
-        except OSError as e:
-            raise ScenarioError(f"{where} cannot be read: {e.strerror}") from None
-        try:
-            text = data.decode("utf-8-sig")  # a byte-order mark is allowed
-        except UnicodeDecodeError as e:
-            raise ScenarioError(
-                f"{where} is not UTF-8 text: byte 0x{data[e.start]:02x} at offset {e.start}"
-            ) from None
     return parse_scenario(text, where, force=force)
 
 
 def parse_scenario(text: str, where: str = "scenario", force: bool = False) -> Scenario:
     """A Scenario from YAML text; an empty or comment-only text is all defaults."""
-    _duplicate_keys(text, where)
-    try:
-        raw = yaml_load_data(data=text)
-    except Exception as e:  # malformed YAML
-        first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-        raise ScenarioError(f"{where} is not valid YAML: {printable(first)}") from None
+    raw = yaml_data(text, where)
     if raw is None or raw == {}:  # empty, or only comments (README: left-out fields default)
         return validate(Scenario(), force=force)
     if not isinstance(raw, dict):
@@ -627,6 +702,8 @@ def validate(s: Scenario, force: bool = False) -> Scenario:
         for k, v in enumerate(o.vertices):
             if len(v) != 2:
                 raise ScenarioError(f"object.vertices[{k}] must be [x, y], got {v}")
+    if o.shape == "mesh" and o.mesh:
+        _check_mesh(Path(o.mesh))  # before the profile reads it
     try:
         profile_for(o)
     except ValueError as e:
@@ -682,6 +759,7 @@ def validate(s: Scenario, force: bool = False) -> Scenario:
         raise ScenarioError(f"simulation.simulator.integration_scheme "
                             f"'{m.simulator.integration_scheme}' is unknown; allowed: "
                             f"{', '.join(schemes)}")
+    _check_run_inputs(s)
     _validate_hand_and_digital(s)
     _check_settle(m.settle)
     if not force:
@@ -767,7 +845,7 @@ def _coerce(value, tp, where: str):
     """`value` as type `tp` (float, int, str, bool, list[...], X | None), or ScenarioError."""
 
     def bad():
-        return ScenarioError(f"{where} must be {_type_name(tp)}, got {value!r} "
+        return ScenarioError(f"{where} must be {_type_name(tp)}, got {_show(value)} "
                              f"({type(value).__name__})")
 
     origin, args = typing.get_origin(tp), typing.get_args(tp)
@@ -846,17 +924,66 @@ def set_field(scenario: Scenario, path: str, value) -> Scenario:
             here = f"'{where}'" if where else "a scenario"
             raise ScenarioError(f"unknown field '{path}': {here} has no field '{token}'; "
                                 f"allowed here: {', '.join(sorted(names)) or '(none)'}")
-        tp = typing.get_type_hints(type(obj)).get(token) if dataclasses.is_dataclass(obj) \
-            else None  # Drake's config classes: pybind converts (or refuses) on assignment
+        tp = _field_type(obj, token)
         where = f"{where}.{token}" if where else token
         if last:
-            if tp is None or dataclasses.is_dataclass(tp):
+            if tp is not None and _struct_fields(tp) is not None:
+                _set_section(obj, token, tp, value, where)
+            elif tp is None:
                 setattr(obj, token, copy.deepcopy(value))
             else:
                 setattr(obj, token, _coerce(value, tp, where))
         else:
             obj = getattr(obj, token)
     return scenario
+
+
+def _field_type(obj, name: str):
+    """The declared type of field `name` of a dataclass or of a Drake config struct."""
+    if dataclasses.is_dataclass(obj):
+        return typing.get_type_hints(type(obj)).get(name)
+    for f in getattr(type(obj), "__fields__", ()):
+        if f.name == name:
+            return f.type
+    return None
+
+
+def _set_section(obj, name: str, tp, value, where: str) -> None:
+    """A whole section (Tips, Gamma, SimulatorConfig, ...) is set only from an object of its
+    own type; anything else (a number, a mapping) is refused naming the section's fields."""
+    if isinstance(value, tp):
+        setattr(obj, name, copy.deepcopy(value))
+        return
+    fields = ", ".join(sorted(_struct_fields(tp)))
+    raise ScenarioError(f"{where} is a section, not a value (its fields: {fields}); set one "
+                        f"field, e.g. {where}.{sorted(_struct_fields(tp))[0]}, got "
+                        f"{_show(value)}")
+
+
+def get_field(scenario: Scenario, path: str):
+    """The value of one field by its dotted path (see :func:`set_field`)."""
+    obj = scenario
+    for tok in _parse_path(path):
+        obj = getattr(obj, tok) if isinstance(tok, str) else obj[tok]
+    return obj
+
+
+def field_key(scenario: Scenario, path: str) -> tuple:
+    """The field a path addresses, as a tuple of names and non-negative indices: two paths
+    that address the same field of `scenario` (``[0]`` and ``[-2]`` of a 2-list) have the
+    same key. Raises ScenarioError for a path that names no field (as set_field does)."""
+    obj, key = scenario, []
+    for tok in _parse_path(path):
+        if isinstance(tok, int) and isinstance(obj, list) and -len(obj) <= tok < len(obj):
+            tok %= len(obj)
+            obj = obj[tok]
+        elif isinstance(tok, str) and tok in _names_of(obj):
+            obj = getattr(obj, tok)
+        else:
+            set_field(copy.deepcopy(scenario), path, obj)  # raises, naming what is allowed
+            raise ScenarioError(f"unknown field '{path}'")
+        key.append(tok)
+    return tuple(key)
 
 
 def scenario_variant(base: Scenario, changes: dict | None = None, force: bool = False,
@@ -973,6 +1100,71 @@ def _validate_drive(dr: Drive) -> None:
     for name in ("nominal_voltage", "no_load_speed_rpm", "armature_resistance",
                  "voltage_limit"):
         _positive(getattr(dr.motor, name), f"hand.drive.motor.{name}")
+
+
+#: An object thinner than this (m, z extent) is narrower than the hydroelastic contact patch
+#: (radius ~6.6 mm at f_d = 4 N with the default tips, docs/design.md): the patch runs off its
+#: faces and the contact law no longer holds.
+MIN_OBJECT_THICKNESS = 0.013
+
+
+def _check_run_inputs(s: Scenario) -> None:
+    """Checks a run depends on that the field-by-field checks miss: the tip radius against
+    the fingers' geometry, the object's thickness against the contact patch, the digital
+    loop's seed (a mesh object's file: _check_mesh, called before the profile reads it)."""
+    t, o, d = s.tips, s.object, s.digital
+    shortest = min(s.fingers.lengths)
+    if t.radius > shortest:
+        raise ScenarioError(
+            f"tips.radius {t.radius:g} m is outside the range the fingers allow, (0, "
+            f"{shortest:g}] m (no larger than the shortest link, fingers.lengths): tips.radius "
+            f"is in metres ({t.radius * 1e3:g} mm given; 10 mm is 0.01)")
+    planar = o.shape not in SHAPES_3D
+    if s.simulation.backend == "hydroelastic" and planar and o.thickness < MIN_OBJECT_THICKNESS:
+        raise ScenarioError(
+            f"object.thickness {o.thickness:g} m is thinner than the hydroelastic contact "
+            f"patch (~{MIN_OBJECT_THICKNESS * 1e3:.0f} mm across, docs/design.md): use at least "
+            f"{MIN_OBJECT_THICKNESS:g} m")
+    if isinstance(d.seed, bool) or not isinstance(d.seed, int) or not 0 <= d.seed < 2**32:
+        raise ScenarioError(f"digital.seed must be a whole number in 0..2**32-1, got "
+                            f"{_show(d.seed)}")
+
+
+def _check_mesh(path: Path) -> None:
+    """A mesh object's .obj: a file (not a folder), with vertices that enclose a volume."""
+    shown = printable(str(path))
+    if path.is_dir():
+        raise ScenarioError(f"object.mesh '{shown}' is a folder; give a .obj file")
+    if not path.is_file():
+        return  # named by _validate_hand_and_digital
+    try:
+        lines = path.read_text(errors="replace").splitlines()
+    except OSError as e:
+        raise ScenarioError(f"object.mesh '{shown}' cannot be read: {e.strerror}") from None
+    pts = []
+    for k, line in enumerate(lines, 1):
+        if line.startswith("v "):
+            try:
+                pts.append([float(x) for x in line.split()[1:4]])
+            except ValueError:
+                raise ScenarioError(f"object.mesh '{shown}' line {k}: a vertex must be "
+                                    "'v x y z' (numbers)") from None
+    P = np.array(pts, dtype=float).reshape(-1, 3) if pts else np.zeros((0, 3))
+    if len(P) < 4:
+        raise ScenarioError(f"object.mesh '{shown}' has {len(P)} vertices: a solid needs at "
+                            "least 4 not in one plane")
+    if not np.all(np.isfinite(P)):
+        raise ScenarioError(f"object.mesh '{shown}' has a vertex that is not a finite number")
+    from scipy.spatial import ConvexHull, QhullError
+
+    try:
+        volume = ConvexHull(P).volume
+    except QhullError:
+        volume = 0.0
+    extent = float(np.max(np.ptp(P, axis=0)))
+    if not volume > 1e-9 * max(extent, 1e-12) ** 3:
+        raise ScenarioError(f"object.mesh '{shown}' is flat (its vertices enclose no volume): "
+                            "give a solid, convex mesh in metres")
 
 
 def _check_settle(st: Settle) -> None:
