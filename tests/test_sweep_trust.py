@@ -269,12 +269,13 @@ def test_a_table_on_a_full_device_is_run_lost():
 
 @pytest.fixture
 def small_fs(tmp_path):
-    """A 1 MiB tmpfs (root only): a file system that really fills."""
+    """A 1 MiB tmpfs (root only: the tests using it are skipped otherwise): a file system that
+    really fills."""
     mnt = tmp_path / "small"
     mnt.mkdir()
-    if not ROOT or subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1m", "tmpfs", str(mnt)],
-                                  capture_output=True).returncode != 0:
-        pytest.skip("mounting a small tmpfs needs root")
+    p = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1m", "tmpfs", str(mnt)],
+                       capture_output=True, text=True)
+    assert p.returncode == 0, f"mount of a small tmpfs failed as root: {p.stderr}"
     yield mnt
     subprocess.run(["umount", "-l", str(mnt)], check=False)
 
@@ -292,6 +293,7 @@ def _fill(folder: Path) -> Path:
     return filler
 
 
+@pytest.mark.skipif(not ROOT, reason="mounting a small tmpfs needs root")
 def test_a_disk_that_fills_during_a_sweep_is_exit_3_and_resume_completes(tmp_path, small_fs):
     """The disk fills after the sweep has started: the run that cannot save its result is no
     row (it failed on the machine, not on its input), the sweep stops with exit 3 naming the

@@ -170,9 +170,9 @@ def test_a_save_that_fails_is_exit_3_and_keeps_the_previous_result(tmp_path, cap
 def test_a_save_on_a_really_full_disk_is_exit_3(tmp_path, capsys):
     mnt = tmp_path / "small"
     mnt.mkdir()
-    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(mnt)],
-                      capture_output=True).returncode != 0:
-        pytest.skip("cannot mount a tmpfs here")
+    p = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(mnt)],
+                       capture_output=True, text=True)
+    assert p.returncode == 0, f"mount of a small tmpfs failed as root: {p.stderr}"
     try:
         _exit(capsys, ["run", "paper-parallel", "--duration", "0.05", "--no-progress",
                        "--out", str(mnt / "o")], 3, "could not save: No space left on device",
