@@ -13,6 +13,7 @@ import math
 import numpy as np
 from pydrake.trajectories import PiecewisePolynomial
 
+from .chain import njit
 from .scenario import Gamma
 
 #: The paper's γ_s: 90° until t0 = 2 s, then (π/2) e^{-10 (t - 2)} towards 0°.
@@ -25,14 +26,28 @@ def paper_transition() -> Gamma:
     return copy.deepcopy(PAPER_TRANSITION)
 
 
+def gamma_params(g: Gamma) -> np.ndarray:
+    """The schedule as the parameter vector of :func:`gamma_kernel`: [kind (0 constant,
+    1 transition), γ_a (rad), γ_b (rad), t0 (s), rate (1/s)]; a constant has γ_a = γ_b."""
+    if g.kind == "constant":
+        v = math.radians(g.gamma_deg)
+        return np.array([0.0, v, v, 0.0, 0.0])
+    return np.array([1.0, math.radians(g.from_deg), math.radians(g.to_deg), float(g.t0),
+                     float(g.rate)])
+
+
+@njit
+def gamma_kernel(t, G):
+    """γ_s(t) (rad) of the schedule G = gamma_params(g) (compiled: the lsoda harness
+    evaluates it inside its right-hand side)."""
+    if G[0] == 0.0 or t < G[3]:
+        return G[1]
+    return G[2] + (G[1] - G[2]) * math.exp(-G[4] * (t - G[3]))
+
+
 def gamma_at(g: Gamma, t: float) -> float:
     """γ_s(t) in radians (used by tests and plots; the diagram uses a TrajectorySource)."""
-    if g.kind == "constant":
-        return math.radians(g.gamma_deg)
-    a, b = math.radians(g.from_deg), math.radians(g.to_deg)
-    if t < g.t0:
-        return a
-    return b + (a - b) * math.exp(-g.rate * (t - g.t0))
+    return float(gamma_kernel(float(t), gamma_params(g)))
 
 
 def gamma_trajectory(g: Gamma, duration: float) -> PiecewisePolynomial:

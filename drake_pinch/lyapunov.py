@@ -34,7 +34,7 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from .backends import CONTACT_FIELDS, CONTACT_SIZE
-from .chain import tip_kinematics
+from .chain import njit, tip_kinematics
 from .gamma import gamma_at
 from .initial import finger_models
 from .scenario import Scenario
@@ -67,6 +67,9 @@ class LyapunovMonitor(LeafSystem):
         self.fingers = finger_models(s)
         self._bases = tuple(tuple(float(v) for v in f.base) for f in self.fingers)
         self._lengths = tuple(float(v) for v in self.fingers[0].lengths)
+        #: The compiled kernels' parameters (energy_kernel): bases, link lengths, r, k, ξ, k_v.
+        self.params = np.array([*self._bases[0], *self._bases[1], *self._lengths, self.r,
+                                self.k, self.xi, self.k_v])
         self.DeclareContinuousState(1)
         self._finger = self.DeclareVectorInputPort("finger_state", 12)
         self._contacts = self.DeclareVectorInputPort("contacts", 2 * CONTACT_SIZE)
@@ -75,15 +78,9 @@ class LyapunovMonitor(LeafSystem):
         self._fd = self.DeclareVectorInputPort("f_d", 1)
         self.DeclareVectorOutputPort("energy", ENERGY_SIZE, self._calc_energy)
 
-    def _W(self, v, dxd1: float, dxd2: float) -> float:
-        W = self.k_v * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2] + v[3] * v[3]
-                        + v[4] * v[4] + v[5] * v[5])
-        return W + self.xi * dxd1 * dxd1 + self.xi * dxd2 * dxd2
-
     def DoCalcTimeDerivatives(self, context, derivatives):
-        v = self._finger.Eval(context)
-        derivatives.get_mutable_vector().SetAtIndex(0, self.k_v * (
-            v[6] * v[6] + v[7] * v[7] + v[8] * v[8] + v[9] * v[9] + v[10] * v[10] + v[11] * v[11]))
+        derivatives.get_mutable_vector().SetAtIndex(
+            0, damping_power(self._finger.Eval(context), self.k_v))
 
     def gamma_s(self, context) -> float:
         if self._gamma.HasValue(context):
@@ -96,22 +93,11 @@ class LyapunovMonitor(LeafSystem):
     def energy(self, finger_state, contacts, terms, damping_integral: float, gamma_s: float,
                f_d: float) -> np.ndarray:
         """The "energy" output for given inputs and state ∫ k_v |q̇|² dt (see ENERGY_FIELDS)."""
-        x = np.asarray(finger_state, dtype=float)
-        kin, dxd1, dxd2, resid, tips_dissipated = (float(t) for t in terms)
-        W_integral = damping_integral + tips_dissipated
-        p1x, p1y = tip_kinematics(x[0], x[1], x[2], *self._bases[0], *self._lengths)[:2]
-        p2x, p2y = tip_kinematics(x[3], x[4], x[5], *self._bases[1], *self._lengths)[:2]
-        grip = f_d * math.hypot(p2x - p1x, p2y - p1y)
-        phi = (x[3] + x[4] + x[5]) - (x[0] + x[1] + x[2])  # φ2 - φ1
-        orient = f_d * self.r * (1.0 - math.cos(phi - gamma_s))
-        tips = 0.0
-        for j in _DX:
-            dx = float(contacts[j])
-            if dx > 0.0:  # Δx_i ≤ 0: the tip does not touch
-                tips += self.k * dx**3 / 3.0
-        V = kin + grip + orient + tips
-        W = self._W(x[6:12].tolist(), dxd1, dxd2)
-        return np.array([V, W, W_integral, resid, V + W_integral, kin, grip, orient, tips])
+        out = np.zeros(ENERGY_SIZE)
+        energy_kernel(np.asarray(finger_state, dtype=float), float(contacts[_DX[0]]),
+                      float(contacts[_DX[1]]), np.asarray(terms, dtype=float),
+                      float(damping_integral), float(gamma_s), float(f_d), self.params, out)
+        return out
 
     def _calc_energy(self, context, output: BasicVector):
         output.SetFromVector(self.energy(
@@ -123,3 +109,38 @@ class LyapunovMonitor(LeafSystem):
         """Zeroes ∫ k_v |q̇|² dt (the monitor's state) in a root context (the plant's set_state
         zeroes its E_tips)."""
         self.GetMyMutableContextFromRoot(root_context).SetContinuousState([0.0])
+
+
+@njit
+def damping_power(finger_state, k_v):
+    """k_v |q̇|² (W) at finger_state [q1, q2, q̇1, q̇2] (12): the derivative of the monitor's
+    state, the controller damping's share of W."""
+    w = 0.0
+    for j in range(6, 12):
+        w += finger_state[j] * finger_state[j]
+    return k_v * w
+
+
+@njit
+def energy_kernel(finger_state, dx1, dx2, terms, damping_integral, gamma_s, f_d, Q, out):
+    """Writes the "energy" output (ENERGY_FIELDS) into out for finger_state (12), the tips'
+    deformations Δx_i (m; ≤ 0: not touching), the plant's terms (PLANT_TERMS), the state
+    ∫ k_v |q̇|² dt, γ_s and f_d, with Q = LyapunovMonitor.params."""
+    x = finger_state
+    kin, dxd1, dxd2, resid, tips_dissipated = terms[0], terms[1], terms[2], terms[3], terms[4]
+    r, k, xi, k_v = Q[7], Q[8], Q[9], Q[10]
+    W_integral = damping_integral + tips_dissipated
+    p1x, p1y = tip_kinematics(x[0], x[1], x[2], Q[0], Q[1], Q[4], Q[5], Q[6])[:2]
+    p2x, p2y = tip_kinematics(x[3], x[4], x[5], Q[2], Q[3], Q[4], Q[5], Q[6])[:2]
+    grip = f_d * math.hypot(p2x - p1x, p2y - p1y)
+    phi = (x[3] + x[4] + x[5]) - (x[0] + x[1] + x[2])  # φ2 - φ1
+    orient = f_d * r * (1.0 - math.cos(phi - gamma_s))
+    tips = 0.0
+    if dx1 > 0.0:  # Δx_i ≤ 0: the tip does not touch
+        tips += k * dx1 ** 3 / 3.0
+    if dx2 > 0.0:
+        tips += k * dx2 ** 3 / 3.0
+    V = kin + grip + orient + tips
+    W = damping_power(x, k_v) + xi * dxd1 * dxd1 + xi * dxd2 * dxd2
+    out[0], out[1], out[2], out[3], out[4] = V, W, W_integral, resid, V + W_integral
+    out[5], out[6], out[7], out[8] = kin, grip, orient, tips

@@ -259,15 +259,43 @@ class Settler:
                       gamma=read(self.pd.gamma_port)[:, 0], contacts=read(h.contacts))
 
     def update(self, t: float, root_context) -> bool:
+        """One check at time t, on the sample the diagram's ports give in root_context."""
         if t + 1e-12 < self.next_t:
             return False
         self.next_t = t + self.period
         sample = self._sample(root_context)
         rels = relations(sample)
-        r = np.array([rel.residual[0] for rel in rels])
+        self._names(rels)
+        return self._add(t, np.array([rel.residual[0] for rel in rels]),
+                         pose_of(sample.finger_state, sample.object_state)[0])
+
+    def due(self, t: float) -> bool:
+        """Whether a check at time t would take a sample (and then counts it as taken)."""
+        if t + 1e-12 < self.next_t:
+            return False
+        self.next_t = t + self.period
+        return True
+
+    def offer(self, samples: Result) -> int:
+        """The checks at the samples of a Result whose times were all `due` (the run's own
+        samples, where it has no diagram), their relations computed at once: the index of
+        the sample at which the run has settled, or -1."""
+        rels = relations(samples)
+        self._names(rels)
+        R = np.stack([rel.residual for rel in rels], axis=1)
+        pose = pose_of(samples.finger_state, samples.object_state)
+        for i, t in enumerate(samples.t):
+            if self._add(float(t), R[i], pose[i]):
+                return i
+        return -1
+
+    def _names(self, rels) -> None:
         if self.tol is None:
             self.tol = np.array([rel.tolerance for rel in rels])
             self.names = [rel.name for rel in rels]
+
+    def _add(self, t: float, r: np.ndarray, pose: np.ndarray) -> bool:
+        """The rule at one more sample: residuals r of the relations, the pose (pose_of)."""
         with np.errstate(invalid="ignore"):
             holds = bool(np.all(np.isfinite(r) & (np.abs(r) <= self.tol)))
         if not holds:  # the hold window starts again after this sample
@@ -275,7 +303,7 @@ class Settler:
             return False
         self.t.append(t)
         self.R.append(r)
-        self.pose.append(pose_of(sample.finger_state, sample.object_state)[0])
+        self.pose.append(pose)
         while len(self.t) > 2 and self.t[-1] - self.t[1] >= self.hold:
             del self.t[0], self.R[0], self.pose[0]  # keep just one hold window
         if self.t[-1] - self.t[0] < self.hold * (1 - 1e-9):

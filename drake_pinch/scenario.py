@@ -128,11 +128,15 @@ AUTO_SCHEME = "auto"
 #: while the grasp moves, an implicit one with a longer step once it is slow, logged at step
 #: ends (drake_pinch.backends.rolling, SchemeSwitch). Other backends treat it as "auto".
 FAST_SCHEME = "fast"
+#: simulation.simulator.integration_scheme, the default: on the rolling backend its compiled
+#: kernels integrated by scipy's LSODA, outside Drake (drake_pinch.backends.lsoda); where that
+#: harness cannot run a scenario, and on other backends, it means "auto".
+LSODA_SCHEME = "lsoda"
 
 
 def _default_simulator() -> SimulatorConfig:
     # Drake's SimulatorConfig, for continuous plants (rolling); discrete plants ignore it.
-    return SimulatorConfig(integration_scheme=AUTO_SCHEME, max_step_size=0.01, accuracy=1e-8,
+    return SimulatorConfig(integration_scheme=LSODA_SCHEME, max_step_size=0.01, accuracy=1e-8,
                            use_error_control=True)
 
 
@@ -169,7 +173,8 @@ class Simulation:
 
     ``simulator`` is Drake's SimulatorConfig (integration_scheme, max_step_size, accuracy,
     use_error_control, ...; used by continuous plants: the rolling backend). Its default
-    integration_scheme ``auto`` lets the backend choose. ``plant`` is Drake's
+    integration_scheme ``lsoda`` (LSODA_SCHEME) runs the rolling backend outside Drake; ``auto``
+    lets the backend choose a Drake integrator. ``plant`` is Drake's
     MultibodyPlantConfig (time_step, discrete_contact_approximation, contact_model, ...; used by
     the hydroelastic backend).
 
@@ -625,7 +630,7 @@ def validate(s: Scenario, force: bool = False) -> Scenario:
     if m.plant.time_step > 0.01:
         raise ScenarioError(
             f"simulation.plant.time_step must be <= 0.01 s, got {m.plant.time_step}")
-    schemes = (AUTO_SCHEME, *GetIntegrationSchemes(), FAST_SCHEME)
+    schemes = (AUTO_SCHEME, *GetIntegrationSchemes(), FAST_SCHEME, LSODA_SCHEME)
     if m.simulator.integration_scheme not in schemes:
         raise ScenarioError(f"simulation.simulator.integration_scheme "
                             f"'{m.simulator.integration_scheme}' is unknown; allowed: "

@@ -110,8 +110,7 @@ def build_diagram(scenario: Scenario, meshcat=None, gamma_source=None, fd_source
         period = backend.log_period(s.simulation.log_period)
         # Logged at step ends by the _StepHook (no periodic event capping the step), or every
         # period.
-        trigger = ({TriggerType.kForced},) if getattr(backend, "logs_at_steps", False) \
-            else (period,)
+        trigger = ({TriggerType.kForced},) if backend.logs_at_steps else (period,)
         for name, port in (("finger_state", ports.finger_state),
                            ("object_state", ports.object_state),
                            ("torque", torque), ("gamma", gamma_source),
@@ -159,7 +158,7 @@ def make_simulator(pd: PinchDiagram, s: Scenario, realtime_rate: float = 0.0):
     init = initial_state(pd, context, s)
     pd.backend.configure_simulator(simulator)
     pd.step_hook = None
-    if getattr(pd.backend, "logs_at_steps", False):
+    if pd.backend.logs_at_steps:
         pd.step_hook = _StepHook(pd, pd.backend.log_period(s.simulation.log_period))
         simulator.set_monitor(pd.step_hook)
     simulator.set_target_realtime_rate(realtime_rate)
@@ -213,7 +212,7 @@ class _StepHook:
         self.loggers = list(pd.loggers.values())
         self.period = period
         self.next_log, self.last_log = 0.0, -math.inf
-        self.switch = getattr(pd.backend, "scheme_switch", None)
+        self.switch = pd.backend.scheme_switch
         self.switch_pending = False
         self.next_check = 0.0
 
@@ -411,6 +410,11 @@ def simulate(scenario: Scenario, meshcat=None, progress: bool | None = None,
              realtime_rate: float = 0.0, html=None, stats: dict | None = None) -> Result:
     """Runs the scenario and returns its Result (metrics.summarize(result) reports on it).
 
+    The scenario's backend says what runs it (Backend.runner): the Drake diagram
+    (run_diagram) unless the backend has a harness of its own for the scenario (the rolling
+    backend's integration_scheme lsoda, drake_pinch.backends.lsoda). Either way the Result,
+    its statuses and the arguments below mean the same.
+
     A run that loses a contact or diverges stops early with that status; everything logged up
     to then is kept. So does Ctrl-C, SIGTERM or SIGHUP during the run (status interrupted;
     _signals_interrupt says where). Bad scenarios raise ScenarioError before anything runs.
@@ -422,6 +426,15 @@ def simulate(scenario: Scenario, meshcat=None, progress: bool | None = None,
             "switches" ((t, scheme taken, derivatives until then) of integration_scheme "fast";
             empty otherwise).
     """
+    run = make_backend(scenario).runner(meshcat=meshcat, html=html,
+                                        realtime_rate=realtime_rate) or run_diagram
+    return run(scenario, meshcat=meshcat, progress=progress, realtime_rate=realtime_rate,
+               html=html, stats=stats)
+
+
+def run_diagram(scenario: Scenario, meshcat=None, progress: bool | None = None,
+                realtime_rate: float = 0.0, html=None, stats: dict | None = None) -> Result:
+    """simulate's runner for the Drake diagram (build_diagram, make_simulator, the monitor)."""
     s = scenario
     progress = s.simulation.progress if progress is None else progress
     if html is not None and meshcat is None:
@@ -458,7 +471,7 @@ def simulate(scenario: Scenario, meshcat=None, progress: bool | None = None,
         pd.step_hook.log(context, final=True)
     if stats is not None:
         stats["derivatives"], stats["steps"] = run_counts(simulator, pd)
-        switch = getattr(pd.backend, "scheme_switch", None)
+        switch = pd.backend.scheme_switch
         stats["switches"] = list(switch.switches) if switch is not None else []
     if progress:
         # a closed terminal (SIGHUP) makes stderr fail: the run's data still comes back

@@ -283,4 +283,45 @@ def add_visualization(builder, handles: PlantPorts, scenario: Scenario,
     return vis
 
 
-__all__ = ["start_meshcat", "add_visualization", "Visualization", "PinchScene", "set_camera"]
+def write_replay(result, path, meshcat: Meshcat | None = None) -> Path:
+    """Writes a planar run's Result to `path` as the standalone HTML recording a live run
+    writes (sim.simulate's html): the geometry-only drawing of its bodies
+    (drake_pinch.backends.drawing) posed from the Result's finger_state and object_state, and
+    PinchScene from its contacts, between samples by linear interpolation, recorded at FPS.
+    For a run that has no diagram to record (the rolling backend's integration_scheme lsoda).
+    Returns the path."""
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import TrajectorySource
+    from pydrake.trajectories import PiecewisePolynomial
+
+    from .backends.drawing import add_drawing
+
+    meshcat = start_meshcat() if meshcat is None else meshcat
+    t = np.asarray(result.t, float)
+    if len(t) < 2:  # a hold needs two breaks
+        t = np.array([t[0], t[0] + 1e-6]) if len(t) else np.array([0.0, 1e-6])
+    builder = DiagramBuilder()
+
+    def source(data):
+        data = np.atleast_2d(data)
+        data = np.vstack([data, data[-1:]]) if len(data) < len(t) else data
+        system = builder.AddSystem(TrajectorySource(PiecewisePolynomial.FirstOrderHold(
+            t, np.nan_to_num(data[:len(t)]).T)))
+        return system.get_output_port()
+
+    fs, xo = source(result.finger_state), source(result.object_state)
+    contacts = source(result.contacts)
+    drawing = add_drawing(builder, result.scenario, fs, xo)
+    vis = add_visualization(builder, PlantPorts(None, fs, xo, contacts,
+                                                scene_graph=drawing.scene_graph),
+                            result.scenario, meshcat)
+    simulator = Simulator(builder.Build())
+    vis.start_recording()
+    simulator.Initialize()
+    simulator.AdvanceTo(float(t[-1]))
+    return vis.write_html(path)
+
+
+__all__ = ["start_meshcat", "add_visualization", "Visualization", "PinchScene", "set_camera",
+           "write_replay"]

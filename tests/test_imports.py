@@ -92,7 +92,7 @@ def test_the_graph_sees_every_kind_of_import():
     g = import_graph()
     assert "drake_pinch.backends" in g["drake_pinch.metrics"]  # from .backends import ...
     assert "drake_pinch.backends" in g["drake_pinch.backends.rolling"]  # from . import ...
-    assert "drake_pinch.profiles" in g["drake_pinch.backends.rolling"]  # from ..profiles
+    assert "drake_pinch.profiles" in g["drake_pinch.backends.rolling_model"]  # from ..profiles
     assert "drake_pinch.sim" in g["drake_pinch.cli"]  # inside a function
     assert "drake_pinch.paper_figures" in g["drake_pinch.reproduce"]
     # And the search finds a circle when there is one.

@@ -85,7 +85,8 @@ def _applied_schemes(monkeypatch) -> list:
 def test_rolling_auto_scheme_keeps_the_measured_choice(monkeypatch, accuracy, scheme):
     seen = _applied_schemes(monkeypatch)
     s = scenario_variant(load_scenario("paper-parallel"), simulation__backend="rolling",
-                         simulation__accuracy=accuracy)
+                         simulation__accuracy=accuracy,
+                         simulation__simulator__integration_scheme="auto")
     simulator = Simulator(build_diagram(s, log=False).diagram)
     integrator = configure_simulator(simulator, s)
     assert seen == [scheme]

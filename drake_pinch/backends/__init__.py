@@ -108,9 +108,23 @@ class Backend(ABC):
     implicit_damping: ClassVar[bool]
     tolerances: ClassVar[dict]
 
+    #: True where the diagram's loggers must publish at step ends (sim.py's step hook), not
+    #: periodically (the rolling backend's integration_scheme fast).
+    logs_at_steps: ClassVar[bool] = False
+    #: The integrator switches of a run (the rolling backend's SchemeSwitch, set by
+    #: configure_simulator), None where there are none.
+    scheme_switch = None
+
     def __init__(self, scenario):
         self.scenario = scenario
         self.ports: PlantPorts | None = None
+
+    def runner(self, meshcat=None, html=None, realtime_rate: float = 0.0):
+        """What sim.simulate runs the scenario with, for its arguments: None (the default) for
+        the Drake diagram (sim.run_diagram), or a function run(scenario, meshcat=, progress=,
+        realtime_rate=, html=, stats=) -> Result with simulate's contract (a backend's own
+        harness for the scenarios it can run, e.g. the rolling backend's lsoda)."""
+        return None
 
     @abstractmethod
     def add_to(self, builder) -> PlantPorts:
