@@ -24,8 +24,9 @@ OBJECTS = ("parallel", "trapezoid", "halfdisk", "disk")
 GAMMAS = (0.0, 45.0, 90.0)
 # Every case runs until it has settled (drake_pinch.settle: simulation.settle on, the relations
 # held for 1 s with nothing creeping within 10 s), or up to this cap (simulated seconds).
-# Rolling, in the sweep setting integration_scheme "fast" (FAST below; docs/scenarios.md):
-# measured on this code (summary.md's "settling time" / "ended at"), every case settles before
+# Rolling, on its default harness integration_scheme "lsoda" (SCHEME below; docs/scenarios.md;
+# the settle times below were measured with "fast" and agree with lsoda's to the 10 ms settle
+# check, tests/test_lsoda.py): measured on this code (summary.md's "settling time" / "ended at"), every case settles before
 # the cap: the disk in ~1 s (stops at ~2.4 s), parallel 11-20 s (stops at 21-37 s), half-disk
 # 15-21 s (28-41 s), the transitions (γ_s from 2 s) 23-28 s (42-52 s) and the trapezoid, which
 # converges with τ ≈ 10 s, 43-64 s (70-109 s); 150 s leaves the slowest ~40 % margin (14 of
@@ -35,9 +36,10 @@ GAMMAS = (0.0, 45.0, 90.0)
 # along its equilibrium manifold (5.7e-4-1e-3 rad/s at 5 s: never settles), and the half-disk
 # at γ_s = 0° and its transition end 0.42° off eq. (27) (tolerance 0.3°: never reached).
 DURATION = {"hydroelastic": 5.0, "rolling": 150.0}
-#: simulation.simulator.integration_scheme per backend where not the default: the rolling cases
-#: run in the sweep setting (scenario.FAST_SCHEME, docs/scenarios.md).
-FAST = {"rolling": "fast"}
+#: simulation.simulator.integration_scheme per backend: the rolling cases run on the compiled
+#: kernels under LSODA (scenario.LSODA_SCHEME, the default, stated here so that a changed
+#: default does not change reproduce).
+SCHEME = {"rolling": "lsoda"}
 BACKENDS = tuple(DURATION)  # the planar plants of Section 6 ("both")
 
 
@@ -72,8 +74,8 @@ def scenario_for(case: Case):
     s.name = case.name
     s.simulation.backend = case.backend
     s.simulation.duration = DURATION[case.backend]  # the cap
-    if case.backend in FAST:
-        s.simulation.simulator.integration_scheme = FAST[case.backend]
+    if case.backend in SCHEME:
+        s.simulation.simulator.integration_scheme = SCHEME[case.backend]
     s.simulation.settle.enabled = True
     s.simulation.progress = False
     return validate(s)

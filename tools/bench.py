@@ -2,25 +2,44 @@
 equilibrium residuals of Section 4 at the end of the run.
 
 Usage: python tools/bench.py [--backend hydroelastic|rolling|prototype] [--duration 5]
-                             [--time-step DT] [--resolution-hint H] [--schemes auto,fast]
+                             [--time-step DT] [--resolution-hint H] [--schemes lsoda,auto,fast]
+                             [--cli] [--reproduce] [--yardstick SCRIPT --yardstick-python PY]
 
 On the prototype the cases are Section 7's cube and sphere at γ_s = 0°, 45°, 90°, at the
 1 kHz loop with the plant's 1 ms step (--time-step is not applied there).
 
-For the rolling backend it first prints the cost of one derivative evaluation and its split
-(plant / controller / Lyapunov monitor / framework), measured on the first case, for each
-integration scheme of --schemes (default "auto,fast": today's default and the sweep setting,
-docs/scenarios.md), then runs every case in each scheme, interleaved, and prints the real-time
-factors, the derivatives and, for the schemes after the first, how far the final equilibrium
-report's residuals are from the first's. Every backend ends with the runs per core-hour of one
+For the rolling backend it first prints the cost of one derivative evaluation: for the diagram's
+schemes its split (plant / controller / Lyapunov monitor / framework), for lsoda the compiled
+right-hand side alone and everything else per evaluation, measured on the first case, for each
+integration scheme of --schemes (default "lsoda,auto,fast": the default harness, the diagram,
+the diagram's former sweep setting; docs/scenarios.md), then runs every case in each scheme,
+interleaved, and prints the real-time factors, the derivatives and, for the schemes after the
+first, how far the final equilibrium report's residuals are from the first's; per harness, the
+real-time factor, derivatives per simulated second and CPU per derivative.
+
+--cli times the command `drake-pinch run paper-parallel --backend rolling --duration 20`
+(logging, checks, the report and the saved files included) in a fresh process per scheme,
+interleaved: the run's own real-time factor (summary.json) and the whole process's.
+--reproduce times `drake-pinch reproduce --backend rolling` (every case to settlement).
+--yardstick runs the MuJoCo peer script (its `bench` mode, OMP_NUM_THREADS=1) with
+--yardstick-python, after the cases, and prints our real-time factor over its
+b_naive_rtf (the straightforward Python-controller loop at 1 kHz).
+
+Every backend ends with the runs per core-hour of one
 case (20 s rolling, 5 s hydroelastic: each run is one process on one core; the process's CPU
 time of simulate() for the cases, set-up included, scaled to that duration: exact with
 --duration equal to it).
 """
 
 import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
 import time
 from contextlib import contextmanager
+from pathlib import Path
 
 from drake_pinch.backends import backend_names
 from drake_pinch.gamma import PAPER_TRANSITION
@@ -68,6 +87,38 @@ def _timed(methods, totals):
     finally:
         for cls, name, original in originals:
             setattr(cls, name, original)
+
+
+def lsoda_cost(s, duration: float = 1.0) -> None:
+    """Prints CPU time per derivative of integration_scheme lsoda over the first `duration` s:
+    all included (LSODA, checks, logging, settle), and the compiled right-hand side alone
+    (called from Python on the run's states, 20k times)."""
+    import numpy as np
+
+    from drake_pinch.backends.lsoda import _Kernels
+
+    s = scenario_variant(s, {"simulation.duration": duration,
+                             "simulation.simulator.integration_scheme": "lsoda"})
+    simulate(s)  # compiled kernels loaded
+    stats = {}
+    c0 = time.process_time()
+    r = simulate(s, stats=stats)
+    cpu = time.process_time() - c0
+    K = _Kernels(s)
+    y = np.zeros(20)
+    y[:6], y[6:9], y[9:15], y[15:18] = (r.finger_state[-1, :6], r.object_state[-1, :3],
+                                        r.finger_state[-1, 6:], r.object_state[-1, 3:])
+    n = 20000
+    c1 = time.process_time()
+    for _ in range(n):
+        K.rhs(0.5, y)
+    rhs = (time.process_time() - c1) / n
+    d = stats["derivatives"]
+    print(f"derivative cost (lsoda, first {duration:g} s of {s.name}, {d} derivatives, "
+          f"{stats['steps']} steps, {d / duration:.0f} derivatives/s): {cpu / d * 1e6:.1f} us "
+          f"CPU each, all included; the compiled right-hand side called from Python "
+          f"{rhs * 1e6:.1f} us, the rest (LSODA, checks, logging) "
+          f"{(cpu / d - rhs) * 1e6:.1f} us", flush=True)
 
 
 def derivative_cost(s, duration: float = 1.0, scheme: str = "auto") -> None:
@@ -153,8 +204,16 @@ def main():
     p.add_argument("--duration", type=float, default=5.0, help="simulated seconds per case")
     p.add_argument("--time-step", type=float, help="discrete plant step (hydroelastic), s")
     p.add_argument("--resolution-hint", type=float, help="tip mesh resolution hint, m")
-    p.add_argument("--schemes", default="auto,fast",
+    p.add_argument("--schemes", default="lsoda,auto,fast",
                    help="rolling: simulation.simulator.integration_scheme values to compare")
+    p.add_argument("--cli", action="store_true",
+                   help="rolling: time `drake-pinch run paper-parallel --duration 20` per scheme")
+    p.add_argument("--reproduce", action="store_true",
+                   help="rolling: time `drake-pinch reproduce --backend rolling`")
+    p.add_argument("--yardstick", type=Path, help="the MuJoCo peer script (its bench mode)")
+    p.add_argument("--yardstick-python", default=sys.executable,
+                   help="the Python that has mujoco for --yardstick")
+    p.add_argument("--skip-cases", action="store_true", help="only --cli/--reproduce/--yardstick")
     a = p.parse_args()
     schemes = a.schemes.split(",") if a.backend == "rolling" else [None]
     if a.backend == "rolling":
@@ -162,7 +221,91 @@ def main():
             "simulation.backend": "rolling", "simulation.progress": False,
             "controller.gamma.kind": "constant", "controller.gamma.gamma_deg": CASES[0][1]})
         for scheme in schemes:
-            derivative_cost(base, scheme=scheme)
+            if a.skip_cases:
+                break
+            if scheme == "lsoda":
+                lsoda_cost(base)
+            else:
+                derivative_cost(base, scheme=scheme)
+    ours = {}
+    if a.cli and a.backend == "rolling":
+        ours = cli_runs(schemes)
+    if a.reproduce and a.backend == "rolling":
+        reproduce_run()
+    if not a.skip_cases:
+        run_cases(a, schemes)
+    if a.yardstick:
+        yardstick(a.yardstick, a.yardstick_python, ours)
+
+
+def cli_runs(schemes, reps: int = 3) -> dict:
+    """`drake-pinch run paper-parallel --backend rolling --duration 20` per scheme (lsoda
+    `reps` times, the diagram's once: ~minutes), interleaved; returns {scheme: best run RTF}."""
+    best = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for rep in range(reps):
+            for scheme in schemes:
+                if scheme != "lsoda" and rep > 0:
+                    continue
+                # lsoda: the preset as it is (the default); the diagram's: its YAML
+                spec = "paper-parallel"
+                if scheme != "lsoda":
+                    from drake_pinch.sweep import scenario_yaml
+
+                    spec = str(Path(tmp) / f"{scheme}.yaml")
+                    Path(spec).write_text(scenario_yaml(scenario_variant(
+                        load_scenario("paper-parallel"),
+                        {"simulation.simulator.integration_scheme": scheme})))
+                out = Path(tmp) / f"{scheme}-{rep}"
+                cmd = [sys.executable, "-m", "drake_pinch.cli", "run", spec, "--backend",
+                       "rolling", "--duration", "20", "--out", str(out), "--no-progress"]
+                t0 = time.perf_counter()
+                p = subprocess.run(cmd, capture_output=True, text=True,
+                                   env={**os.environ, "MPLBACKEND": "Agg"})
+                wall = time.perf_counter() - t0
+                if p.returncode not in (0, 4):
+                    print(f"cli {scheme}: exit {p.returncode}: {p.stderr.strip()[-300:]}")
+                    continue
+                sm = json.loads((out / "summary.json").read_text())
+                rtf = sm["real_time_factor"]
+                best[scheme] = max(best.get(scheme, 0.0), rtf)
+                print(f"cli run paper-parallel --backend rolling --duration 20, {scheme}: "
+                      f"the run {rtf:.1f}x real time ({sm['wall_time_s']:.3f} s), the process "
+                      f"{wall:.2f} s (import, the report, quicklook.png, result.npz and "
+                      f"summary.json included)", flush=True)
+    return best
+
+
+def reproduce_run() -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        cmd = [sys.executable, "-m", "drake_pinch.cli", "reproduce", "--backend", "rolling",
+               "--out", tmp]
+        t0 = time.perf_counter()
+        p = subprocess.run(cmd, capture_output=True, text=True,
+                           env={**os.environ, "MPLBACKEND": "Agg"})
+        wall = time.perf_counter() - t0
+        last = p.stderr.strip().splitlines()[-3:]
+        print(f"reproduce --backend rolling: exit {p.returncode}, {wall:.1f} s wall (every case "
+              f"to settlement, the figures included): {' / '.join(last)}", flush=True)
+
+
+def yardstick(script: Path, python: str, ours: dict) -> None:
+    """The MuJoCo peer's bench (b_naive_rtf: its Python controller at 1 kHz) and our ratio."""
+    cmd = [python, str(script), "bench", "--dt", "1e-3", "--T", "5", "--reps", "3"]
+    p = subprocess.run(cmd, capture_output=True, text=True,
+                       env={**os.environ, "OMP_NUM_THREADS": "1"})
+    rows = [json.loads(line) for line in p.stdout.splitlines() if line.startswith("{")]
+    rtf = [r["b_naive_rtf"] for r in rows if "b_naive_rtf" in r]
+    if not rtf:
+        print(f"yardstick: no b_naive_rtf (exit {p.returncode}): {p.stderr.strip()[-300:]}")
+        return
+    its = max(rtf)
+    print(f"yardstick (MuJoCo, Python controller at 1 kHz): {its:.1f}x real time", flush=True)
+    for scheme, rtf_ours in ours.items():
+        print(f"  ours ({scheme}, cli run 20 s) / yardstick: {rtf_ours / its:.2f}")
+
+
+def run_cases(a, schemes) -> None:
     print(f"backend {a.backend}, {a.duration:g} s simulated per case"
           + (f", schemes {', '.join(schemes)} interleaved" if schemes[0] else ""))
     print(f"{'case':34s} {'scheme':>6s} {'RTF':>6s} {'wall s':>7s} {'cpu s':>6s} "
@@ -202,7 +345,9 @@ def main():
     for scheme, tot in totals.items():
         label = f" ({scheme})" if scheme else ""
         derivs = (f"; {tot['derivs'] / tot['sim']:.0f} derivatives per simulated s, "
-                  f"{tot['derivs'] / tot['cpu']:.0f} per CPU s") if tot["derivs"] else ""
+                  f"{tot['derivs'] / tot['cpu']:.0f} per CPU s, "
+                  f"{tot['cpu'] / tot['derivs'] * 1e6:.1f} us CPU per derivative, all included") \
+            if tot["derivs"] else ""
         print(f"overall{label}: {tot['sim']:.1f} s simulated in {tot['wall']:.1f} s of simulation "
               f"wall time = {tot['sim'] / tot['wall']:.2f}x real time{derivs}")
         print(f"runs per core-hour{label}, one {case_s:g} s {a.backend} case: "
