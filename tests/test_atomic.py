@@ -191,10 +191,11 @@ def _alive(pid: int) -> bool:
 @pytest.mark.skipif(not os.path.isdir("/proc"), reason="reads the process table from /proc")
 def test_sigterm_stops_reproduce_and_its_workers(tmp_path):
     """reproduce runs its cases in worker processes: SIGTERM stops it as Ctrl-C does (exit 3)
-    and takes the workers with it, instead of leaving them running the case (20 s simulated)."""
+    and takes the workers with it, instead of leaving them running the case (the trapezoid
+    at 45°, the longest: 108 s simulated, several seconds even on the lsoda harness)."""
     p = subprocess.Popen(
         [sys.executable, "-m", "drake_pinch.cli", "reproduce", "--backend", "rolling",
-         "--only", "parallel-gamma45-rolling", "--jobs", "1", "--out", str(tmp_path / "r")],
+         "--only", "trapezoid-gamma45-rolling", "--jobs", "1", "--out", str(tmp_path / "r")],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
         env={**os.environ, "MPLBACKEND": "Agg"}, preexec_fn=_default_signals)
     deadline = time.monotonic() + 120
@@ -203,7 +204,7 @@ def test_sigterm_stops_reproduce_and_its_workers(tmp_path):
         time.sleep(0.2)
         workers = _children(p.pid)
     assert workers, "reproduce started no worker"
-    time.sleep(4.0)  # the worker is importing pydrake or running the case
+    time.sleep(1.0)  # the worker is importing pydrake or running the case
     workers = _children(p.pid) | workers
     p.send_signal(signal.SIGTERM)
     _, stderr = p.communicate(timeout=60)

@@ -249,6 +249,21 @@ def test_dask_engine_without_the_extra_exits_2(tmp_path, capsys, monkeypatch):
     assert not (tmp_path / "o").exists()
 
 
+@pytest.mark.slow
+def test_roa_rolling_expands():
+    """The rolling region-of-attraction study: 12 x 12 x 12 x 6 = 10,368 valid scenarios on the
+    rolling backend's lsoda harness, six objects (three of them polygons)."""
+    from drake_pinch.scenario import parse_scenario
+    from drake_pinch.sweep import study_spec
+
+    runs = study_spec("roa_rolling").runs
+    assert len(runs) == 10368
+    s = parse_scenario(runs[-1].scenario_yaml, force=True)
+    assert s.simulation.backend == "rolling"
+    assert s.simulation.simulator.integration_scheme == "lsoda"
+    assert s.object.shape == "polygon" and len(s.object.vertices) == 5
+
+
 def test_every_shipped_study_expands_to_valid_scenarios():
     """Each `drake-pinch sweep --study NAME` spec loads with every generated scenario validated
     (load_spec validates them all before anything runs), with the run counts its header
@@ -257,9 +272,11 @@ def test_every_shipped_study_expands_to_valid_scenarios():
     from drake_pinch.scenario import parse_scenario
     from drake_pinch.sweep import study_names, study_spec
 
-    counts = {"roa": 416, "robustness": 64, "gains": 36, "sensing": 16}
+    counts = {"roa": 416, "robustness": 64, "gains": 36, "sensing": 16, "roa_rolling": 10368}
     assert set(study_names()) == set(counts)
     for name, n in counts.items():
+        if name == "roa_rolling":  # ~2 min of validation: test_roa_rolling_expands
+            continue
         spec = study_spec(name)
         assert len(spec.runs) == n, name
     lengths = {}

@@ -342,7 +342,109 @@ def sensing(out: Path, rows: list[dict]) -> list[Path]:
     return [*paths, out / "summary.md"]
 
 
-STUDIES = {"roa": roa, "robustness": robustness, "gains": gains, "sensing": sensing}
+# ---------------------------------------------------------------------------------------------
+#: roa_rolling's classes: no start; grasp lost or diverged; holding at the cap, still moving;
+#: holding, near rest (NEAR_FORCE_N, NEAR_SPEED); a static grasp (the report's tolerances).
+ROLLING_CLASSES = ("no start", "lost or diverged", "holding, still moving",
+                   "holding, near rest", "static grasp")
+ROLLING_COLOURS = ["0.82", "tab:red", "tab:orange", "khaki", "tab:green"]
+NEAR_FORCE_N = 0.05  # |f_c - f_d| at the cap
+NEAR_SPEED = 0.05  # rad/s: the joints' largest speed at the cap
+FRICTION = (0.3, 0.5, 1.0)  # the tip friction coefficients the slip counts are given for
+
+
+def rolling_class(r) -> int:
+    """The index in ROLLING_CLASSES of one roa_rolling row."""
+    if r["status"] == "error":
+        return 0
+    if r["status"] != "ok":
+        return 1
+    if _static(r):
+        return 4
+    fc, qd = r.get("res_fc_N"), r.get("res_qdot_rad_s")
+    if fc is not None and qd is not None and abs(fc) <= NEAR_FORCE_N and abs(qd) <= NEAR_SPEED:
+        return 3
+    return 2
+
+
+def _object_label(r) -> str:
+    if r["object.shape"] != "polygon":
+        return r["object.shape"]
+    return f"polygon ({len(r['object.vertices'])} vertices)" \
+        if isinstance(r["object.vertices"], list) else "polygon"
+
+
+def roa_rolling(out: Path, rows: list[dict]) -> list[Path]:
+    """Per object, maps of the class over the two contact heights (h1, h2) at each initial
+    relative orientation; summary.md with the counts per object and class, and how many of
+    the holding runs would slip at each tip friction of FRICTION (their largest force angle
+    after 10 ms beyond atan(mu))."""
+    keys = []
+    for r in rows:
+        key = (r["object.shape"], str(r["object.vertices"]))
+        if key not in keys:
+            keys.append(key)
+    paths, summary = [], []
+    cmap = ListedColormap(ROLLING_COLOURS)
+    for n, key in enumerate(keys):
+        sub = [r for r in rows if (r["object.shape"], str(r["object.vertices"])) == key]
+        label = sub[0]["object.shape"] if key[0] != "polygon" else f"polygon{n - 2}"
+        h1 = sorted({r["initial.contact_heights[0]"] for r in sub})
+        h2 = sorted({r["initial.contact_heights[1]"] for r in sub})
+        rel = sorted({r["initial.relative_orientation_deg"] for r in sub})
+        cols = 4
+        fig = Figure(figsize=(12, 3.0 * math.ceil(len(rel) / cols) + 0.8), layout="constrained")
+        axes = fig.subplots(math.ceil(len(rel) / cols), cols, squeeze=False)
+        counts = np.zeros(len(ROLLING_CLASSES), int)
+        for k, phi in enumerate(rel):
+            C = np.full((len(h2), len(h1)), np.nan)
+            for r in sub:
+                if r["initial.relative_orientation_deg"] == phi:
+                    c = rolling_class(r)
+                    C[h2.index(r["initial.contact_heights[1]"]),
+                      h1.index(r["initial.contact_heights[0]"])] = c
+                    counts[c] += 1
+            ax = axes[k // cols][k % cols]
+            ax.pcolormesh(np.array(h1) * 1e3, np.array(h2) * 1e3, C, cmap=cmap, vmin=-0.5,
+                          vmax=len(ROLLING_CLASSES) - 0.5, shading="nearest")
+            ax.set_title(f"φ2(0) − φ1(0) = {phi:.0f}°", fontsize=9)
+            ax.set_aspect("equal")
+            if k % cols == 0:
+                ax.set_ylabel("h2 [mm]")
+            if k // cols == len(axes) - 1:
+                ax.set_xlabel("h1 [mm]")
+        for k in range(len(rel), len(axes) * cols):
+            axes[k // cols][k % cols].set_axis_off()
+        for name, colour in zip(ROLLING_CLASSES, ROLLING_COLOURS, strict=True):
+            axes[0][0].plot([], [], "s", color=colour, label=name)
+        fig.legend(*axes[0][0].get_legend_handles_labels(), loc="outside lower center",
+                   ncol=len(ROLLING_CLASSES), fontsize=8)
+        fig.suptitle(f"{label}: rolling model, γ_s = 0, {_run_lengths(sub)} per run, "
+                     f"{len(sub)} starts (h1, h2: contact heights above the COM)", fontsize=10)
+        paths.append(_save(fig, out / f"roa_rolling_{label}.png"))
+        holding = [r for r in sub if r["status"] == "ok"]
+        slips = [sum(1 for r in holding if r["max_force_angle_after_10ms_deg"] is not None
+                     and r["max_force_angle_after_10ms_deg"] > math.degrees(math.atan(mu)))
+                 for mu in FRICTION]
+        summary.append([label, len(sub), *counts.tolist(), *slips])
+    md = ["# Region of attraction on the rolling model", "",
+          "Starts: the two contact heights h1, h2 above the object's COM (their difference "
+          "and offset), the initial relative orientation φ2(0) − φ1(0), the object; γ_s = 0, "
+          f"the rolling backend (integration_scheme lsoda), {_run_lengths(rows)} per run. "
+          f"Near rest: holding at the end with |f_c − f_d| ≤ {NEAR_FORCE_N} N and every joint "
+          f"slower than {NEAR_SPEED} rad/s; static: within the report's tolerances (1e-4 N, "
+          "1e-3 rad/s) to the end. The rolling model does not slip; the last columns count "
+          "the holding runs whose largest force angle after 10 ms lies outside the friction "
+          "cone atan(μ) (they would slip on tips of that friction).", "",
+          *_table(["object", "runs", *ROLLING_CLASSES,
+                   *[f"would slip at μ = {mu:g}" for mu in FRICTION]], summary), "",
+          "Maps: " + ", ".join(f"`{p.name}`" for p in paths), ""]
+    (out / "summary.md").write_text("\n".join(md))
+    return [*paths, out / "summary.md"]
+
+
+STUDIES = {"roa": roa, "robustness": robustness, "gains": gains, "sensing": sensing,
+           "roa_rolling": roa_rolling}
 
 
 def draw_study(name: str, out: str | Path) -> list[Path]:
