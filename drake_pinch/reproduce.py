@@ -26,8 +26,9 @@ GAMMAS = (0.0, 45.0, 90.0)
 # held for 1 s with nothing creeping within 10 s), or up to this cap (simulated seconds).
 # Rolling, on its default harness integration_scheme "lsoda" (SCHEME below; docs/scenarios.md;
 # the settle times below were measured with "fast" and agree with lsoda's to the 10 ms settle
-# check, tests/test_lsoda.py): measured on this code (summary.md's "settling time" / "ended at"), every case settles before
-# the cap: the disk in ~1 s (stops at ~2.4 s), parallel 11-20 s (stops at 21-37 s), half-disk
+# check, tests/test_lsoda.py): measured (summary.md's "settling time" / "ended at"), every case
+# settles before the cap: the disk in ~1 s (stops at ~2.4 s), parallel 11-20 s (stops at
+# 21-37 s), half-disk
 # 15-21 s (28-41 s), the transitions (γ_s from 2 s) 23-28 s (42-52 s) and the trapezoid, which
 # converges with τ ≈ 10 s, 43-64 s (70-109 s); 150 s leaves the slowest ~40 % margin (14 of
 # 14 settled; `reproduce --backend both`, 2 workers, quiet 2-core machine: the 28 cases in
