@@ -20,7 +20,7 @@ filled by one compiled pass at the end, through the same kernels (contacts, torq
 damping, energy), so the Result has the diagram's fields, samples and statuses.
 
 Accuracy: rtol = simulation.simulator.accuracy, atol = accuracy × ATOL_SCALE per state
-entry (rad, m, rad/s, m/s, J). max_step_size is LSODA's largest step.
+entry (rad, m, rad/s, m/s, J). max_step_size (at most MAX_STEP) is LSODA's largest step.
 
 What the harness cannot express runs the diagram instead, with one line on stderr saying so
 (``lsoda_runner``): a digital loop (digital.*), a live Meshcat, a real-time rate. A user γ_s or
@@ -52,6 +52,10 @@ N_STATE = 20
 #: rates 1 (rad/s) and 0.1 (m/s), energies (J) 0.01.
 ATOL_SCALE = 0.1 * np.r_[np.ones(6), 0.01, 0.01, 1.0, np.ones(6), 0.1, 0.1, 1.0, 0.01, 0.01]
 
+
+#: The longest LSODA step (s), whatever simulation.simulator.max_step_size allows: a step's
+#: check points are held in a buffer of MAX_STEP / sim.CHECK_PERIOD rows.
+MAX_STEP = 0.1
 
 #: Simulated time (s) of settle checks offered to metrics.Settler at once (their relations
 #: computed in one call); a run that settled within them ends at the check that settled it,
@@ -240,7 +244,7 @@ def run_lsoda(scenario, meshcat=None, progress: bool | None = None, realtime_rat
         float(np.sqrt(s.initial.force / s.tips.stiffness)))
     y0 = np.zeros(N_STATE)
     y0[0:6], y0[6:9] = init.q, init.object_pose
-    acc, max_step = m.simulator.accuracy, m.simulator.max_step_size
+    acc, max_step = m.simulator.accuracy, min(m.simulator.max_step_size, MAX_STEP)
     duration, period = m.duration, m.log_period
     solver = LSODA(K.rhs, 0.0, y0, duration, rtol=acc, atol=acc * ATOL_SCALE,
                    max_step=max_step)
