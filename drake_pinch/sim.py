@@ -432,8 +432,13 @@ def simulate(scenario: Scenario, meshcat=None, progress: bool | None = None,
         stats: a dict to fill with the integrator's work: "derivatives", "steps" and
             "switches" ((t, scheme taken, derivatives until then) of integration_scheme "fast";
             empty otherwise).
-        hand_damping: build_diagram's (the one-diagram twin of a hand that damps).
+        hand_damping: build_diagram's (the one-diagram twin of a hand that damps); such a
+            run is always the diagram's.
     """
+    if hand_damping:
+        return run_diagram(scenario, meshcat=meshcat, progress=progress,
+                           realtime_rate=realtime_rate, html=html, stats=stats,
+                           hand_damping=True)
     run = make_backend(scenario).runner(meshcat=meshcat, html=html,
                                         realtime_rate=realtime_rate) or run_diagram
     return run(scenario, meshcat=meshcat, progress=progress, realtime_rate=realtime_rate,
@@ -441,7 +446,8 @@ def simulate(scenario: Scenario, meshcat=None, progress: bool | None = None,
 
 
 def run_diagram(scenario: Scenario, meshcat=None, progress: bool | None = None,
-                realtime_rate: float = 0.0, html=None, stats: dict | None = None) -> Result:
+                realtime_rate: float = 0.0, html=None, stats: dict | None = None,
+                hand_damping: bool = False) -> Result:
     """simulate's runner for the Drake diagram (build_diagram, make_simulator, the monitor)."""
     s = scenario
     progress = s.simulation.progress if progress is None else progress
