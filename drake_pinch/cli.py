@@ -1,4 +1,5 @@
-"""The ``drake-pinch`` command line: run, list, summary, view, reproduce, sweep."""
+"""The ``drake-pinch`` command line: run, list, summary, view, reproduce, sweep, hardware,
+control, hil."""
 
 from __future__ import annotations
 
@@ -55,6 +56,18 @@ def _realtime_rate(text: str) -> float:
     return value
 
 
+def _nonnegative_seconds(text: str) -> float:
+    """A finite number of seconds >= 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value >= 0):
+        raise argparse.ArgumentTypeError(f"must be a finite number of seconds >= 0, got "
+                                         f"{text!r}")
+    return value
+
+
 def _port(text: str) -> int:
     """A TCP port in 1-65535 that can be opened on localhost now (Meshcat opens it later)."""
     try:
@@ -64,6 +77,10 @@ def _port(text: str) -> int:
             from None
     if not 1 <= port <= 65535:
         raise argparse.ArgumentTypeError(f"must be a port number in 1-65535, got {port}")
+    if port < 1024:  # Drake's Meshcat refuses them, whoever runs it
+        raise argparse.ArgumentTypeError(
+            f"port {port} is privileged (below 1024) and Meshcat does not open such ports; "
+            "use 1024-65535, or leave --port out for the first free one from 7000")
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
         probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # TIME_WAIT is free
         try:
@@ -108,10 +125,30 @@ def _html_file(text: str) -> str:
     return text
 
 
+def _long_name(out: Path, option: str) -> str | None:
+    """Why `out` cannot be a path on this file system (a part longer than NAME_MAX), or None."""
+    try:
+        name_max = os.pathconf(".", "PC_NAME_MAX")
+    except (OSError, ValueError):
+        name_max = 255
+    long = [p for p in out.parts if len(os.fsencode(p)) > name_max]
+    if long:
+        return (f"{option}: the name '{long[0][:40]}...' is {len(os.fsencode(long[0]))} bytes "
+                f"long; this file system allows at most {name_max}")
+    return None
+
+
 def _output_folder(out: Path, option: str) -> str | None:
     """Makes `out` (parents too) and probes that files can be written there; returns why
     not, or None. Called before a run, so that a bad --out does not waste it."""
-    if out.exists() and not out.is_dir():
+    why = _long_name(out, option)
+    if why:
+        return why
+    try:
+        exists_not_dir = out.exists() and not out.is_dir()
+    except OSError as e:
+        return f"{option} '{out}' cannot be used as an output folder: {e.strerror}"
+    if exists_not_dir:
         return f"{option} '{out}' is a file, not a folder"
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -205,8 +242,12 @@ def cmd_run(args) -> int:
         result = simulate(s, html=args.html)
     except ScenarioError as e:
         return _fail(str(e))
-    summary = metrics.save(result, out)
-    png = quicklook(result, out / "quicklook.png", summary)
+    try:
+        summary = metrics.save(result, out)
+        png = quicklook(result, out / "quicklook.png", summary)
+    except OSError as e:  # the run is lost, the previous result (written atomically) intact
+        return _fail(f"could not save: {e.strerror or e} (in {out}; a previous result there is "
+                     "unchanged)", EXIT_RUN_FAILED)
     print(metrics.format_report(summary))
     print(printable(f"wrote {out / 'result.npz'}, {out / 'summary.json'}, {png}"))
     if args.html:
@@ -283,6 +324,12 @@ def cmd_reproduce(args) -> int:
             statuses = reproduce(out, backends, jobs, html=args.html, only=args.only)
     except ValueError as e:
         return _fail(str(e))
+    except RuntimeError as e:  # sweep.RunLost: a worker process died under its case
+        from .sweep import RunLost
+
+        if not isinstance(e, RunLost):
+            raise
+        return _fail(str(e), EXIT_RUN_FAILED)
     bad = {k: v for k, v in statuses.items() if v != "ok"}
     print(f"wrote the figures, summary.md and summary.csv to {printable(out)}")
     if bad:
@@ -303,7 +350,16 @@ def _description() -> str:
 def cmd_sweep(args) -> int:
     import os
 
-    from .sweep import EngineError, SpecError, load_spec, study_spec, sweep
+    from .sweep import (
+        NO_WORKERS_TIMEOUT_S,
+        EngineError,
+        OutInUse,
+        RunLost,
+        SpecError,
+        load_spec,
+        study_spec,
+        sweep,
+    )
 
     if bool(args.spec) == bool(args.study):
         return _fail("give a SPEC file or --study NAME (one of them)")
@@ -312,17 +368,25 @@ def cmd_sweep(args) -> int:
     if args.scheduler and args.engine != "dask":
         return _fail("--scheduler needs --engine dask")
     try:
-        spec = study_spec(args.study) if args.study else load_spec(args.spec)
+        spec = study_spec(args.study) if args.study else load_spec(args.spec,
+                                                                      force=args.force)
     except SpecError as e:
         return _fail(str(e))
     out = Path(args.out) if args.out else Path("runs") / f"sweep-{spec.name}"
+    why = _long_name(out, "--out")
+    if why:
+        return _fail(why)
     jobs = args.jobs or max(1, os.cpu_count() or 1)
     _stop_signals_interrupt()
     try:
         outcome = sweep(spec, out, engine=args.engine, jobs=jobs, scheduler=args.scheduler,
-                        resume=args.resume, keep_runs=args.keep_runs)
-    except (SpecError, EngineError) as e:
+                        resume=args.resume, keep_runs=args.keep_runs,
+                        worker_timeout=NO_WORKERS_TIMEOUT_S if args.worker_timeout is None
+                        else args.worker_timeout)
+    except (SpecError, EngineError, OutInUse) as e:
         return _fail(str(e))
+    except RunLost as e:
+        return _fail(str(e), EXIT_RUN_FAILED)
     except OSError as e:
         return _fail(f"--out '{out}' cannot be used as an output folder: {e}")
     except KeyboardInterrupt:
@@ -386,7 +450,7 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--realtime-rate", type=_realtime_rate, default=1.0,
                    help="target simulated seconds per wall-clock second, > 0 (0: as fast as "
                         "possible; default 1)")
-    v.add_argument("--max-time", type=float,
+    v.add_argument("--max-time", type=_nonnegative_seconds,
                    help="stop after this many simulated seconds (default: run until Stop "
                         "or Ctrl-C)")
     v.set_defaults(func=cmd_view, transition=False, duration=None, no_progress=True)
@@ -412,9 +476,15 @@ def build_parser() -> argparse.ArgumentParser:
                          "in 3-D (Figs. 19-26 and the ablation; --backend, --html unused)")
     rp.set_defaults(func=cmd_reproduce)
 
-    sw = sub.add_parser("sweep", parents=[common],
-                        help="run a scenario over axes of any field, into one table")
-    sw.add_argument("spec", nargs="?", help="a sweep SPEC (YAML); see drake_pinch/sweep.py")
+    sw = sub.add_parser(
+        "sweep", parents=[common], help="run a scenario over axes of any field, into one table",
+        description="Runs a scenario over axes of any field into OUT/results.csv. The SPEC "
+                    "format, a runnable example, the bounds, the lock on OUT and what --resume "
+                    "runs again: docs/sweeps.md. Exit codes: 0 every run has its row, 2 bad "
+                    "input (nothing ran), 3 stopped by the machine, the cluster or a signal "
+                    "(rerun with --resume).")
+    sw.add_argument("spec", nargs="?",
+                    help="a sweep SPEC (YAML; the format: docs/sweeps.md)")
     sw.add_argument("--study", help="a study shipped with the package: roa, robustness, gains")
     sw.add_argument("--engine", choices=("local", "dask"), default="local",
                     help="local process pool (default) or Dask distributed")
@@ -427,6 +497,12 @@ def build_parser() -> argparse.ArgumentParser:
                     help="continue the table in --out: skip every run already in it")
     sw.add_argument("--keep-runs", action="store_true",
                     help="also save each run's result.npz + summary.json under OUT/runs/")
+    sw.add_argument("--force", action="store_true",
+                    help="run even when the SPEC makes more runs than the limit (10^5) or a "
+                         "run exceeds the cost bounds of 'run' (see docs/sweeps.md)")
+    sw.add_argument("--worker-timeout", type=_nonnegative_seconds, default=None,
+                    metavar="S", help="--engine dask: stop (exit 3, for --resume) after S "
+                    "seconds with runs left and no worker (default 120)")
     sw.set_defaults(func=cmd_sweep)
 
     ls = sub.add_parser("list", parents=[common],
@@ -438,7 +514,154 @@ def build_parser() -> argparse.ArgumentParser:
     sm.add_argument("dir", help="a folder written by 'drake-pinch run'")
     sm.add_argument("--json", action="store_true", help="print summary.json")
     sm.set_defaults(func=cmd_summary)
+    _add_hardware_parsers(sub, common)
     return p
+
+
+# -- the controller on a hand over LCM (drake_pinch.hardware, docs/hardware.md) -----------------
+
+def _hardware_setup(args, what: str):
+    """(scenario, Timing, out folder) for hardware/control/hil, or an exit code."""
+    from .hardware import HardwareError, Timing, check_lcm_url
+    from .hardware.hil import control_period
+    from .scenario import ScenarioError, load_scenario, scenario_variant
+
+    try:
+        s = load_scenario(args.scenario, force=True)
+        changes = {}
+        if args.duration is not None:
+            changes["simulation.duration"] = args.duration
+        if getattr(args, "backend", None) is not None:
+            changes["simulation.backend"] = args.backend
+        s = scenario_variant(s, changes, force=getattr(args, "force", False))
+        timing = Timing(args.mode, control_period(s, args.period), s.digital.compute_delay,
+                        args.timeout, args.wait).check()
+        if args.lcm is not None:  # before anything is built: fail fast
+            check_lcm_url(args.lcm)
+    except (ScenarioError, ValueError, HardwareError) as e:
+        return _fail(str(e))
+    out = Path(args.out) if args.out else Path("runs") / \
+        f"{safe_folder_name(f'{s.name}-{what}')[0]}"
+    why = _output_folder(out, "--out")
+    if why:
+        return _fail(why)
+    return s, timing, out
+
+
+def cmd_hardware(args) -> int:
+    from . import metrics
+    from .hardware import HardwareError
+    from .hardware.standin import run_hand
+    from .result import write_atomic
+
+    setup = _hardware_setup(args, "hand")
+    if isinstance(setup, int):
+        return setup
+    s, timing, out = setup
+    print(f"drake-pinch hardware: {printable(s.name)} ({s.simulation.backend}) on "
+          f"{printable(args.lcm)}, {timing.mode}, T = {timing.period * 1e3:g} ms, "
+          f"{s.simulation.duration:g} s", file=sys.stderr, flush=True)
+    try:
+        run = run_hand(s, args.lcm, timing, progress=not args.no_progress,
+                       damping=args.damping)
+    except HardwareError as e:
+        return _fail(str(e), e.code)
+    metrics.save(run.result, out)
+    write_atomic(out / "hardware.json", (json.dumps(run.stats, indent=2) + "\n").encode())
+    print(metrics.format_report(metrics.summarize(run.result)))
+    if run.stats.get("watchdog"):
+        print(f"drake-pinch hardware: {run.stats['watchdog']}", file=sys.stderr)
+    print(printable(f"wrote {out / 'result.npz'}, {out / 'summary.json'}, "
+                    f"{out / 'hardware.json'}"))
+    if run.code:
+        return _fail(f"hand stopped: {run.result.status_message} (data up to then kept in "
+                     f"{out})", run.code)
+    return EXIT_OK
+
+
+def cmd_control(args) -> int:
+    from .hardware import HardwareError
+    from .hardware.control import format_control_report, run_control, save_control
+
+    setup = _hardware_setup(args, "control")
+    if isinstance(setup, int):
+        return setup
+    s, timing, out = setup
+    try:
+        log, report, code = run_control(s, args.lcm, timing, damping=args.damping)
+    except HardwareError as e:
+        return _fail(str(e), e.code)
+    paths = save_control(log, report, out)
+    print(format_control_report(report))
+    print(printable(f"wrote {paths[0]}, {paths[1]}"))
+    if code:
+        return _fail(report["message"], code)
+    return EXIT_OK
+
+
+def cmd_hil(args) -> int:
+    from .hardware import HardwareError
+    from .hardware.hil import format_hil, run_hil
+
+    setup = _hardware_setup(args, "hil")
+    if isinstance(setup, int):
+        return setup
+    s, timing, out = setup
+    try:
+        comparison = run_hil(s, timing, out, url=args.lcm, damping=args.damping,
+                             echo=lambda m: print(m, file=sys.stderr))
+    except HardwareError as e:
+        return _fail(str(e), e.code)
+    print(format_hil(comparison))
+    print(printable(f"wrote {out / 'hil.json'}"))
+    return EXIT_OK
+
+
+def _add_hardware_parsers(sub, common) -> None:
+    from .backends import backend_names
+
+    link = _Parser(add_help=False)
+    link.add_argument("scenario", help="a preset name (see 'drake-pinch list') or a YAML file")
+    link.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep",
+                      help="lockstep: the hand advances one period per command (simulated "
+                           "time); realtime: wall-clock pacing (default lockstep)")
+    link.add_argument("--period", type=float,
+                      help="control period in s (default the scenario's digital.sample_period, "
+                           "else 0.001)")
+    link.add_argument("--duration", type=float, help="seconds of the hand's time")
+    link.add_argument("--timeout", type=float,
+                      help="wall s without a message once running: the hand's watchdog, the "
+                           "controller's silent-hand limit (default 2 in lockstep, 0.1 in "
+                           "realtime)")
+    link.add_argument("--damping", choices=("hand", "controller"),
+                      help="who applies -k_v qdot: the hand's drivers (the command is eq. 11 "
+                           "without it), or the controller in its torque (default: as the "
+                           "scenario's plant does)")
+    link.add_argument("--wait", type=float, default=30.0,
+                      help="wall s to wait for the other side's first message (default 30)")
+    link.add_argument("--out", help="output folder (default runs/<scenario>-<command>)")
+    link.add_argument("--backend", choices=backend_names(),
+                      help="the scenario's plant backend (the controller reads only its damping)")
+
+    hw = sub.add_parser("hardware", parents=[common, link],
+                        help="a stand-in hand on LCM: the scenario's plant publishing joint "
+                             "status and applying torque commands")
+    hw.add_argument("--lcm", required=True, metavar="URL",
+                    help="LCM URL: udpm://239.255.76.67:7667?ttl=0, tcpq://HOST:PORT")
+    hw.add_argument("--no-progress", action="store_true", help="no progress bar")
+    hw.set_defaults(func=cmd_hardware)
+
+    ct = sub.add_parser("control", parents=[common, link],
+                        help="the PinchController on LCM, driving a hand (or 'hardware')")
+    ct.add_argument("--lcm", required=True, metavar="URL", help="LCM URL of the hand")
+    ct.set_defaults(func=cmd_control)
+
+    hl = sub.add_parser("hil", parents=[common, link],
+                        help="hand and controller as two processes over LCM, compared with "
+                             "the scenario in one diagram")
+    hl.add_argument("--lcm", metavar="URL",
+                    help="LCM URL (default udpm://239.255.76.67:PORT?ttl=0, a free PORT)")
+    hl.set_defaults(func=cmd_hil)
 
 
 def main(argv=None) -> int:

@@ -68,6 +68,19 @@ TRANSITIONS = {"cube-90to0": ("cube", 90.0, 0.0), "sphere-45to90": ("sphere", 45
 # (joint 1's printed PD gains read at the motor shaft, x 5.4^2 at the joint); "joint1_at_joint"
 # reads the same printed gains at the joint (docs/section7.md, joint 1's gains).
 VARIANTS = ("full", "no_gravity", "ideal_loop", "no_gravity_ideal_loop", "joint1_at_joint")
+# Ablation rows that switch one physical setting on: {variant: {dotted scenario path: value}}
+# (the values and their sources: docs/scenarios.md, "The prototype's drive train and tips").
+VARIANT_CHANGES = {
+    "rotor_inertia": {"hand.drive.rotor_inertia": 1.0e-6},
+    "joint_friction": {"hand.drive.joint_coulomb": 2.0e-4, "hand.drive.joint_viscous": 1.0e-3},
+    "motor": {"hand.drive.motor.enabled": True},
+    "motor_no_emf_compensation": {"hand.drive.motor.enabled": True,
+                                  "hand.drive.motor.back_emf_compensation": False},
+    "drive_train": {"hand.drive.rotor_inertia": 1.0e-6, "hand.drive.joint_coulomb": 2.0e-4,
+                    "hand.drive.joint_viscous": 1.0e-3, "hand.drive.motor.enabled": True},
+    "deformable_tips": {"tips.model": "deformable"},
+}
+VARIANTS = VARIANTS + tuple(VARIANT_CHANGES)
 
 
 def start_changes(scenario, gamma0_deg: float) -> dict:
@@ -89,7 +102,7 @@ def case_scenario(obj: str, gamma_from: float, gamma_to: float | None = None,
     """The Scenario of one case: a constant γ_s (gamma_to None) or the transition
     gamma_from → gamma_to at t0 = 2 s with rate 10/s (the paper's Section 6 shape, used for
     Figs. 24-26); the start is start_changes' for γ_s(0) (10° from it). Variants: VARIANTS."""
-    from .scenario import load_scenario, scenario_variant, validate
+    from .scenario import load_scenario, scenario_variant, set_field, validate
 
     if variant not in VARIANTS:
         raise ValueError(f"unknown Section 7 variant '{variant}'; variants: {', '.join(VARIANTS)}")
@@ -108,6 +121,8 @@ def case_scenario(obj: str, gamma_from: float, gamma_to: float | None = None,
         d.torque_limit, d.noise_deg = 0.0, 0.0
     if variant == "joint1_at_joint":
         s.hand.joint1_gains_at_motor = False
+    for path, value in VARIANT_CHANGES.get(variant, {}).items():
+        set_field(s, path, value)
     s.simulation.duration, s.simulation.progress = duration, False
     suffix = "" if variant == "full" else f"-{variant}"
     name = f"{obj}-{gamma_from:g}" if gamma_to is None else f"{obj}-{gamma_from:g}to{gamma_to:g}"

@@ -63,6 +63,18 @@ class Tips:
     # Rolling backend, eq. (7): f = k Δx² + ξ Δẋ.
     stiffness: float = 5e4  # k, N/m²
     damping: float = 3.0  # ξ, N s/m
+    # Prototype only: "hydroelastic" (compliant-hydroelastic spheres, above) or "deformable":
+    # Drake's DeformableModel (FEM, linear tetrahedra) fixed to link 3, which has tangential
+    # compliance (drake_pinch.backends.prototype; docs/section7.md, "Deformable tips").
+    model: str = "hydroelastic"
+    fem_youngs_modulus: float = 1e5  # Pa, a soft silicone (Shore ~00-50 to ~10A: 0.05-0.5 MPa)
+    fem_poissons_ratio: float = 0.45  # nearly incompressible rubber (< 0.5)
+    fem_mass_density: float = 1100.0  # kg/m³, silicone rubber
+    fem_stiffness_damping: float = 0.005  # s, Rayleigh stiffness damping (Drake's example 0.05)
+    fem_resolution_hint: float = 0.01  # m: 129 vertices on the r = 15 mm sphere
+    # Vertices within this fraction of r from the centre are fixed to link 3 (a rigid core;
+    # on the 129-vertex mesh: the centre and the shells at 0.25, 0.35 and 0.5 r).
+    fem_core_fraction: float = 0.52
 
 
 @dataclass
@@ -128,11 +140,15 @@ AUTO_SCHEME = "auto"
 #: while the grasp moves, an implicit one with a longer step once it is slow, logged at step
 #: ends (drake_pinch.backends.rolling, SchemeSwitch). Other backends treat it as "auto".
 FAST_SCHEME = "fast"
+#: simulation.simulator.integration_scheme, the default: on the rolling backend its compiled
+#: kernels integrated by scipy's LSODA, outside Drake (drake_pinch.backends.lsoda); where that
+#: harness cannot run a scenario, and on other backends, it means "auto".
+LSODA_SCHEME = "lsoda"
 
 
 def _default_simulator() -> SimulatorConfig:
     # Drake's SimulatorConfig, for continuous plants (rolling); discrete plants ignore it.
-    return SimulatorConfig(integration_scheme=AUTO_SCHEME, max_step_size=0.01, accuracy=1e-8,
+    return SimulatorConfig(integration_scheme=LSODA_SCHEME, max_step_size=0.01, accuracy=1e-8,
                            use_error_control=True)
 
 
@@ -169,7 +185,8 @@ class Simulation:
 
     ``simulator`` is Drake's SimulatorConfig (integration_scheme, max_step_size, accuracy,
     use_error_control, ...; used by continuous plants: the rolling backend). Its default
-    integration_scheme ``auto`` lets the backend choose. ``plant`` is Drake's
+    integration_scheme ``lsoda`` (LSODA_SCHEME) runs the rolling backend outside Drake; ``auto``
+    lets the backend choose a Drake integrator. ``plant`` is Drake's
     MultibodyPlantConfig (time_step, discrete_contact_approximation, contact_model, ...; used by
     the hydroelastic backend).
 
@@ -199,6 +216,45 @@ class Simulation:
 def _config_values(value):
     fields = getattr(type(value), "__fields__", None)
     return value if fields is None else tuple(getattr(value, f.name) for f in fields)
+
+
+@dataclass
+class Motor:
+    """``hand.drive.motor``: each flexion joint's DC motor, electrically (drake_pinch.drive).
+
+    The controller's joint torque τ becomes an armature voltage V = R τ/(N k_t) (+ k_e N q̇ of
+    the measured joint speed with ``back_emf_compensation``), clipped to ±``voltage_limit``;
+    the delivered joint torque is N k_t i with i = (V - k_e N q̇)/R (the true speed; the
+    armature inductance is left out: L/R of a motor of this class is ~0.1 ms, below the 1 ms
+    loop). k_e = k_t = nominal_voltage / no_load_speed. Off by default (an ideal torque source).
+    """
+
+    enabled: bool = False
+    # V at which Table IV's 9550 rpm is the no-load speed. Assumed: the paper's 10 V limit.
+    nominal_voltage: float = 10.0
+    no_load_speed_rpm: float = 9550.0  # Table IV "maximum speed", read as the no-load speed
+    # Ω. Derived: Table IV's "257" read as the stall torque 0.257 N m at the nominal voltage,
+    # R = V k_t / τ_stall = 10 V x 0.0100 N m/A / 0.257 N m.
+    armature_resistance: float = 0.389
+    voltage_limit: float = 10.0  # V, Section 7 (Fig. 23: "the limit of 10 V")
+    back_emf_compensation: bool = True  # the command adds k_e N q̇ of the measured speed
+
+
+@dataclass
+class Drive:
+    """``hand.drive``: the drive train of all four joints of each finger (docs/section7.md,
+    "The drive train"). Every part is off by default (the values the ablation uses, and their
+    sources, are in docs/scenarios.md)."""
+
+    # kg m² of the motor's rotor; the plant adds gear_ratio² x this to each joint's mass-matrix
+    # diagonal (Drake's JointActuator rotor inertia and gear ratio). 0: none.
+    rotor_inertia: float = 0.0
+    joint_viscous: float = 0.0  # N m s/rad at the joint (Drake's joint damping, implicit)
+    # N m at the joint: Coulomb friction, a saturated viscous law solved by SAP (an actuator
+    # per joint, PD with kd = joint_coulomb / coulomb_speed and effort limit joint_coulomb).
+    joint_coulomb: float = 0.0
+    coulomb_speed: float = 1e-3  # rad/s below which the Coulomb friction is viscous
+    motor: Motor = field(default_factory=Motor)
 
 
 @dataclass
@@ -247,6 +303,7 @@ class Hand:
     joint1_gains_at_motor: bool = True
     gear_ratio: float = 5.4  # Table IV
     object_resolution_hint: float = 0.004  # m, rigid sphere / mesh tessellation
+    drive: Drive = field(default_factory=Drive)  # friction, rotor, motor
 
 
 @dataclass
@@ -285,9 +342,11 @@ class Scenario:
 #: Cost bounds (validate refuses more unless force=True; `drake-pinch run --force`).
 #: 5e7 plant steps: ~2.3 days at the measured ~250 hydroelastic steps per wall second.
 MAX_PLANT_STEPS = 5e7
-#: 5e6 logged samples: ~40 doubles per sample over all loggers, ~1.6 GB (Drake's logs grow by
-#: doubling, so up to twice that while running).
-MAX_LOG_SAMPLES = 5e6
+#: 1e6 logged samples (1000 s at the default 1 ms): ~40 doubles per sample over all loggers,
+#: ~0.3 GB, up to several times that while running and saving (Drake's logs grow by doubling;
+#: the Result and the metrics copy them). 5e6 (a 5 s rolling run at log_period 1e-6) was killed
+#: for memory on a 24 GiB machine.
+MAX_LOG_SAMPLES = 1e6
 #: Tetrahedra of one soft tip's mesh: 8**7 ≈ 2.1e6 (refinement level 6, see tip_tetrahedra),
 #: 1/64 of level 8 (Drake's cap, 1.3e8), which took 3.4 GB: ~55 MB.
 MAX_TIP_TETRAHEDRA = 8**7
@@ -324,6 +383,13 @@ def _check_cost(s: Scenario) -> None:
     if steps > MAX_PLANT_STEPS:
         raise ScenarioError(f"{how} = {steps:.3g} plant steps, more than the limit of "
                             f"{MAX_PLANT_STEPS:.0e}: shorten the run or lengthen the step{hint}")
+    if s.digital.sample_period > 0:  # each sample of the digital loop is a discrete update
+        samples = m.duration / s.digital.sample_period
+        if samples > MAX_PLANT_STEPS:
+            raise ScenarioError(
+                f"simulation.duration / digital.sample_period = {samples:.3g} controller "
+                f"samples, more than the limit of {MAX_PLANT_STEPS:.0e}: lengthen the sample "
+                f"period (the hardware's is 1e-3 s) or shorten the run{hint}")
     period = max(m.log_period, m.plant.time_step) if discrete else m.log_period
     samples = m.duration / period
     if samples > MAX_LOG_SAMPLES:
@@ -474,6 +540,88 @@ def _duplicate_keys(text: str, where: str) -> None:
             todo.extend(reversed([(v, f"{path}[{i}]") for i, v in enumerate(node.value)]))
 
 
+#: Values a YAML text may expand to, aliases expanded (a scenario has ~150; a large sweep SPEC a
+#: few 10⁴): "billion laughs" (an alias of an alias of ...) is refused before anything expands.
+MAX_YAML_VALUES = 1_000_000
+
+
+def _expanded_size(text: str, where: str) -> None:
+    """Counts the values of PyYAML's node graph with every alias expanded, without expanding
+    any (each node counted once, its size memoised), and raises ScenarioError above
+    MAX_YAML_VALUES or on an alias that contains itself."""
+    try:
+        root = yaml.compose(text, Loader=yaml.SafeLoader)
+    except yaml.YAMLError:
+        return  # the raw load reports malformed YAML with its own message
+    if root is None:
+        return
+    size: dict[int, int] = {}
+    todo = [(root, False)]
+    open_nodes: set[int] = set()
+    while todo:
+        node, children_done = todo.pop()
+        key = id(node)
+        if key in size:
+            continue
+        kids = ([v for pair in node.value for v in pair] if isinstance(node, yaml.MappingNode)
+                else node.value if isinstance(node, yaml.SequenceNode) else [])
+        if children_done:
+            open_nodes.discard(key)
+            size[key] = 1 + sum(size[id(k)] for k in kids)
+            if size[key] > MAX_YAML_VALUES:
+                raise ScenarioError(
+                    f"{where}: the YAML expands to more than {MAX_YAML_VALUES:.0e} values "
+                    f"(aliases of aliases, near line {node.start_mark.line + 1}); write the "
+                    "values out")
+            continue
+        if key in open_nodes:
+            raise ScenarioError(f"{where}: an alias contains itself (near line "
+                                f"{node.start_mark.line + 1})")
+        open_nodes.add(key)
+        todo.append((node, True))
+        for k in kids:
+            if id(k) in open_nodes:
+                raise ScenarioError(f"{where}: an alias contains itself (near line "
+                                    f"{k.start_mark.line + 1})")
+            if id(k) not in size:
+                todo.append((k, False))
+
+
+def yaml_data(text: str, where: str):
+    """The data of a YAML text (pydrake's loader) behind the guards every file of the project
+    is read with: no key given twice in one mapping, aliases expanding to at most
+    MAX_YAML_VALUES values. Raises ScenarioError naming `where` (one line)."""
+    _duplicate_keys(text, where)
+    _expanded_size(text, where)
+    try:
+        return yaml_load_data(data=text)
+    except Exception as e:  # malformed YAML
+        first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        raise ScenarioError(f"{where} is not valid YAML: {printable(first)}") from None
+
+
+def read_text_file(path: Path, what: str) -> str:
+    """The UTF-8 text of a file a user names, or ScenarioError saying why not in one line:
+    missing, a folder, not a regular file (/dev/null, a pipe), unreadable, not UTF-8."""
+    shown = printable(str(path))
+    if path.is_dir():
+        raise ScenarioError(f"{what} '{shown}' is a folder; give a YAML file")
+    if not path.exists():
+        raise ScenarioError(f"{what} '{shown}' does not exist")
+    if not path.is_file():
+        raise ScenarioError(f"{what} '{shown}' is not a regular file (a device or a pipe); "
+                            "give a YAML file")
+    try:
+        data = path.read_bytes()
+    except OSError as e:
+        raise ScenarioError(f"{what} '{shown}' cannot be read: {e.strerror}") from None
+    try:
+        return data.decode("utf-8-sig")  # a byte-order mark is allowed
+    except UnicodeDecodeError as e:
+        raise ScenarioError(f"{what} '{shown}' is not UTF-8 text: byte 0x{data[e.start]:02x} "
+                            f"at offset {e.start}") from None
+
+
 def load_scenario(spec: str | Path, force: bool = False) -> Scenario:
     """Loads a preset (by name) or a YAML file and validates it (see :func:`validate` for
     `force`).
@@ -492,30 +640,14 @@ def load_scenario(spec: str | Path, force: bool = False) -> Scenario:
             raise ScenarioError(
                 f"'{shown}' is neither a preset ({', '.join(preset_names())}) nor a YAML file"
             )
-        if not path.is_file():
-            raise ScenarioError(f"scenario file '{shown}' does not exist")
+        text = read_text_file(path, "scenario file")
         where = f"file '{shown}'"
-        try:
-            data = path.read_bytes()
-        except OSError as e:
-            raise ScenarioError(f"{where} cannot be read: {e.strerror}") from None
-        try:
-            text = data.decode("utf-8-sig")  # a byte-order mark is allowed
-        except UnicodeDecodeError as e:
-            raise ScenarioError(
-                f"{where} is not UTF-8 text: byte 0x{data[e.start]:02x} at offset {e.start}"
-            ) from None
     return parse_scenario(text, where, force=force)
 
 
 def parse_scenario(text: str, where: str = "scenario", force: bool = False) -> Scenario:
     """A Scenario from YAML text; an empty or comment-only text is all defaults."""
-    _duplicate_keys(text, where)
-    try:
-        raw = yaml_load_data(data=text)
-    except Exception as e:  # malformed YAML
-        first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-        raise ScenarioError(f"{where} is not valid YAML: {printable(first)}") from None
+    raw = yaml_data(text, where)
     if raw is None or raw == {}:  # empty, or only comments (README: left-out fields default)
         return validate(Scenario(), force=force)
     if not isinstance(raw, dict):
@@ -575,6 +707,8 @@ def validate(s: Scenario, force: bool = False) -> Scenario:
         for k, v in enumerate(o.vertices):
             if len(v) != 2:
                 raise ScenarioError(f"object.vertices[{k}] must be [x, y], got {v}")
+    if o.shape == "mesh" and o.mesh:
+        _check_mesh(Path(o.mesh))  # before the profile reads it
     try:
         profile_for(o)
     except ValueError as e:
@@ -625,11 +759,12 @@ def validate(s: Scenario, force: bool = False) -> Scenario:
     if m.plant.time_step > 0.01:
         raise ScenarioError(
             f"simulation.plant.time_step must be <= 0.01 s, got {m.plant.time_step}")
-    schemes = (AUTO_SCHEME, *GetIntegrationSchemes(), FAST_SCHEME)
+    schemes = (AUTO_SCHEME, *GetIntegrationSchemes(), FAST_SCHEME, LSODA_SCHEME)
     if m.simulator.integration_scheme not in schemes:
         raise ScenarioError(f"simulation.simulator.integration_scheme "
                             f"'{m.simulator.integration_scheme}' is unknown; allowed: "
                             f"{', '.join(schemes)}")
+    _check_run_inputs(s)
     _validate_hand_and_digital(s)
     _check_settle(m.settle)
     if not force:
@@ -715,7 +850,7 @@ def _coerce(value, tp, where: str):
     """`value` as type `tp` (float, int, str, bool, list[...], X | None), or ScenarioError."""
 
     def bad():
-        return ScenarioError(f"{where} must be {_type_name(tp)}, got {value!r} "
+        return ScenarioError(f"{where} must be {_type_name(tp)}, got {_show(value)} "
                              f"({type(value).__name__})")
 
     origin, args = typing.get_origin(tp), typing.get_args(tp)
@@ -794,17 +929,66 @@ def set_field(scenario: Scenario, path: str, value) -> Scenario:
             here = f"'{where}'" if where else "a scenario"
             raise ScenarioError(f"unknown field '{path}': {here} has no field '{token}'; "
                                 f"allowed here: {', '.join(sorted(names)) or '(none)'}")
-        tp = typing.get_type_hints(type(obj)).get(token) if dataclasses.is_dataclass(obj) \
-            else None  # Drake's config classes: pybind converts (or refuses) on assignment
+        tp = _field_type(obj, token)
         where = f"{where}.{token}" if where else token
         if last:
-            if tp is None or dataclasses.is_dataclass(tp):
+            if tp is not None and _struct_fields(tp) is not None:
+                _set_section(obj, token, tp, value, where)
+            elif tp is None:
                 setattr(obj, token, copy.deepcopy(value))
             else:
                 setattr(obj, token, _coerce(value, tp, where))
         else:
             obj = getattr(obj, token)
     return scenario
+
+
+def _field_type(obj, name: str):
+    """The declared type of field `name` of a dataclass or of a Drake config struct."""
+    if dataclasses.is_dataclass(obj):
+        return typing.get_type_hints(type(obj)).get(name)
+    for f in getattr(type(obj), "__fields__", ()):
+        if f.name == name:
+            return f.type
+    return None
+
+
+def _set_section(obj, name: str, tp, value, where: str) -> None:
+    """A whole section (Tips, Gamma, SimulatorConfig, ...) is set only from an object of its
+    own type; anything else (a number, a mapping) is refused naming the section's fields."""
+    if isinstance(value, tp):
+        setattr(obj, name, copy.deepcopy(value))
+        return
+    fields = ", ".join(sorted(_struct_fields(tp)))
+    raise ScenarioError(f"{where} is a section, not a value (its fields: {fields}); set one "
+                        f"field, e.g. {where}.{sorted(_struct_fields(tp))[0]}, got "
+                        f"{_show(value)}")
+
+
+def get_field(scenario: Scenario, path: str):
+    """The value of one field by its dotted path (see :func:`set_field`)."""
+    obj = scenario
+    for tok in _parse_path(path):
+        obj = getattr(obj, tok) if isinstance(tok, str) else obj[tok]
+    return obj
+
+
+def field_key(scenario: Scenario, path: str) -> tuple:
+    """The field a path addresses, as a tuple of names and non-negative indices: two paths
+    that address the same field of `scenario` (``[0]`` and ``[-2]`` of a 2-list) have the
+    same key. Raises ScenarioError for a path that names no field (as set_field does)."""
+    obj, key = scenario, []
+    for tok in _parse_path(path):
+        if isinstance(tok, int) and isinstance(obj, list) and -len(obj) <= tok < len(obj):
+            tok %= len(obj)
+            obj = obj[tok]
+        elif isinstance(tok, str) and tok in _names_of(obj):
+            obj = getattr(obj, tok)
+        else:
+            set_field(copy.deepcopy(scenario), path, obj)  # raises, naming what is allowed
+            raise ScenarioError(f"unknown field '{path}'")
+        key.append(tok)
+    return tuple(key)
 
 
 def scenario_variant(base: Scenario, changes: dict | None = None, force: bool = False,
@@ -876,6 +1060,116 @@ def _validate_hand_and_digital(s: Scenario) -> None:
         if getattr(d, name) and d.sample_period <= 0:
             raise ScenarioError(
                 f"digital.{name} needs a sampled controller: set digital.sample_period > 0")
+    _validate_drive(h.drive)
+    _validate_tip_model(s)
+
+
+TIP_MODELS = ("hydroelastic", "deformable")
+
+
+def _validate_tip_model(s: Scenario) -> None:
+    t = s.tips
+    if t.model not in TIP_MODELS:
+        raise ScenarioError(f"tips.model '{printable(str(t.model))}' is not one of "
+                            f"{', '.join(TIP_MODELS)}")
+    if t.model != "deformable":
+        return
+    if s.simulation.backend != "prototype":
+        raise ScenarioError("tips.model 'deformable' needs simulation.backend 'prototype'")
+    pc = s.simulation.plant
+    if not pc.time_step > 0 or pc.discrete_contact_approximation not in ("sap", "lagged",
+                                                                         "similar"):
+        raise ScenarioError(
+            "tips.model 'deformable' needs a discrete plant with SAP: simulation.plant."
+            "time_step > 0 and discrete_contact_approximation 'sap', 'lagged' or 'similar'")
+    for name in ("fem_youngs_modulus", "fem_mass_density", "fem_resolution_hint",
+                 "fem_core_fraction"):
+        _positive(getattr(t, name), f"tips.{name}")
+    if not 0 <= t.fem_poissons_ratio < 0.5:
+        raise ScenarioError(
+            f"tips.fem_poissons_ratio must be in [0, 0.5), got {t.fem_poissons_ratio!r}")
+    if not 0 <= t.fem_stiffness_damping:
+        raise ScenarioError(f"tips.fem_stiffness_damping must be >= 0, got "
+                            f"{t.fem_stiffness_damping!r}")
+    if not t.fem_core_fraction < 1:
+        raise ScenarioError(f"tips.fem_core_fraction must be < 1 (a fraction of tips.radius), "
+                            f"got {t.fem_core_fraction!r}")
+
+
+def _validate_drive(dr: Drive) -> None:
+    for name in ("rotor_inertia", "joint_viscous", "joint_coulomb"):
+        v = getattr(dr, name)
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+            raise ScenarioError(f"hand.drive.{name} must be a number >= 0, got {v!r}")
+    _positive(dr.coulomb_speed, "hand.drive.coulomb_speed")
+    for name in ("nominal_voltage", "no_load_speed_rpm", "armature_resistance",
+                 "voltage_limit"):
+        _positive(getattr(dr.motor, name), f"hand.drive.motor.{name}")
+
+
+#: An object thinner than this (m, z extent) is narrower than the hydroelastic contact patch
+#: (radius ~6.6 mm at f_d = 4 N with the default tips, docs/design.md): the patch runs off its
+#: faces and the contact law no longer holds.
+MIN_OBJECT_THICKNESS = 0.013
+
+
+def _check_run_inputs(s: Scenario) -> None:
+    """Checks a run depends on that the field-by-field checks miss: the tip radius against
+    the fingers' geometry, the object's thickness against the contact patch, the digital
+    loop's seed (a mesh object's file: _check_mesh, called before the profile reads it)."""
+    t, o, d = s.tips, s.object, s.digital
+    shortest = min(s.fingers.lengths)
+    if t.radius > shortest:
+        raise ScenarioError(
+            f"tips.radius {t.radius:g} m is outside the range the fingers allow, (0, "
+            f"{shortest:g}] m (no larger than the shortest link, fingers.lengths): tips.radius "
+            f"is in metres ({t.radius * 1e3:g} mm given; 10 mm is 0.01)")
+    planar = o.shape not in SHAPES_3D
+    if s.simulation.backend == "hydroelastic" and planar and o.thickness < MIN_OBJECT_THICKNESS:
+        raise ScenarioError(
+            f"object.thickness {o.thickness:g} m is thinner than the hydroelastic contact "
+            f"patch (~{MIN_OBJECT_THICKNESS * 1e3:.0f} mm across, docs/design.md): use at least "
+            f"{MIN_OBJECT_THICKNESS:g} m")
+    if isinstance(d.seed, bool) or not isinstance(d.seed, int) or not 0 <= d.seed < 2**32:
+        raise ScenarioError(f"digital.seed must be a whole number in 0..2**32-1, got "
+                            f"{_show(d.seed)}")
+
+
+def _check_mesh(path: Path) -> None:
+    """A mesh object's .obj: a file (not a folder), with vertices that enclose a volume."""
+    shown = printable(str(path))
+    if path.is_dir():
+        raise ScenarioError(f"object.mesh '{shown}' is a folder; give a .obj file")
+    if not path.is_file():
+        return  # named by _validate_hand_and_digital
+    try:
+        lines = path.read_text(errors="replace").splitlines()
+    except OSError as e:
+        raise ScenarioError(f"object.mesh '{shown}' cannot be read: {e.strerror}") from None
+    pts = []
+    for k, line in enumerate(lines, 1):
+        if line.startswith("v "):
+            try:
+                pts.append([float(x) for x in line.split()[1:4]])
+            except ValueError:
+                raise ScenarioError(f"object.mesh '{shown}' line {k}: a vertex must be "
+                                    "'v x y z' (numbers)") from None
+    P = np.array(pts, dtype=float).reshape(-1, 3) if pts else np.zeros((0, 3))
+    if len(P) < 4:
+        raise ScenarioError(f"object.mesh '{shown}' has {len(P)} vertices: a solid needs at "
+                            "least 4 not in one plane")
+    if not np.all(np.isfinite(P)):
+        raise ScenarioError(f"object.mesh '{shown}' has a vertex that is not a finite number")
+    from scipy.spatial import ConvexHull, QhullError
+
+    try:
+        volume = ConvexHull(P).volume
+    except QhullError:
+        volume = 0.0
+    extent = float(np.max(np.ptp(P, axis=0)))
+    if not volume > 1e-9 * max(extent, 1e-12) ** 3:
+        raise ScenarioError(f"object.mesh '{shown}' is flat (its vertices enclose no volume): "
+                            "give a solid, convex mesh in metres")
 
 
 def _check_settle(st: Settle) -> None:

@@ -17,7 +17,7 @@ from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, Tr
 
 from .backends import CONTACT_SIZE, Backend, PlantPorts, Sources, make_backend
 from .controller import PinchController
-from .digital import add_digital_loop
+from .digital import add_digital_loop, add_driver_damping
 from .gamma import gamma_trajectory
 from .initial import InitialState, solve_initial_state
 from .kinematics import finger_models
@@ -61,7 +61,7 @@ class PinchDiagram:
 
 
 def build_diagram(scenario: Scenario, meshcat=None, gamma_source=None, fd_source=None,
-                  log: bool = True, extend=None) -> PinchDiagram:
+                  log: bool = True, extend=None, hand_damping: bool = False) -> PinchDiagram:
     """The fingers, the object, the controller, the γ_s source and loggers.
 
     Args:
@@ -76,6 +76,10 @@ def build_diagram(scenario: Scenario, meshcat=None, gamma_source=None, fd_source
             (pd.diagram is None then; pd.ports, pd.controller, pd.loggers, pd.gamma_port and
             pd.fd_port are set): add your own systems (a disturbance, a logger, ...) and
             connect them to those ports. What it returns is ignored.
+        hand_damping: the hand's drivers apply -k_v q̇ on the true joint velocity
+            (digital.add_driver_damping; the plant's own where it has implicit damping) and the
+            controller feeds torque_without_damping: the twin of `drake-pinch hardware
+            --damping hand` (docs/hardware.md).
     """
     s = scenario
     builder = DiagramBuilder()
@@ -85,9 +89,11 @@ def build_diagram(scenario: Scenario, meshcat=None, gamma_source=None, fd_source
         finger_models(s), s.tips.radius, s.controller.f_d, s.controller.k_v))
     controller.set_name("pinch_controller")
     torque = controller.GetOutputPort("torque")
-    applied = controller.GetOutputPort("torque_without_damping") if backend.implicit_damping \
-        else torque
+    applied = controller.GetOutputPort("torque_without_damping") \
+        if backend.implicit_damping or hand_damping else torque
     measured, applied = add_digital_loop(builder, s, ports.finger_state, applied)
+    if hand_damping and not backend.implicit_damping:
+        applied = add_driver_damping(builder, ports.finger_state, applied, s.controller.k_v)
     builder.Connect(measured, controller.GetInputPort("finger_state"))
     builder.Connect(applied, ports.torque_input)
     source = None
@@ -110,8 +116,7 @@ def build_diagram(scenario: Scenario, meshcat=None, gamma_source=None, fd_source
         period = backend.log_period(s.simulation.log_period)
         # Logged at step ends by the _StepHook (no periodic event capping the step), or every
         # period.
-        trigger = ({TriggerType.kForced},) if getattr(backend, "logs_at_steps", False) \
-            else (period,)
+        trigger = ({TriggerType.kForced},) if backend.logs_at_steps else (period,)
         for name, port in (("finger_state", ports.finger_state),
                            ("object_state", ports.object_state),
                            ("torque", torque), ("gamma", gamma_source),
@@ -159,7 +164,7 @@ def make_simulator(pd: PinchDiagram, s: Scenario, realtime_rate: float = 0.0):
     init = initial_state(pd, context, s)
     pd.backend.configure_simulator(simulator)
     pd.step_hook = None
-    if getattr(pd.backend, "logs_at_steps", False):
+    if pd.backend.logs_at_steps:
         pd.step_hook = _StepHook(pd, pd.backend.log_period(s.simulation.log_period))
         simulator.set_monitor(pd.step_hook)
     simulator.set_target_realtime_rate(realtime_rate)
@@ -213,7 +218,7 @@ class _StepHook:
         self.loggers = list(pd.loggers.values())
         self.period = period
         self.next_log, self.last_log = 0.0, -math.inf
-        self.switch = getattr(pd.backend, "scheme_switch", None)
+        self.switch = pd.backend.scheme_switch
         self.switch_pending = False
         self.next_check = 0.0
 
@@ -408,8 +413,14 @@ def _interrupted_by(signum: int | None) -> str:
 
 
 def simulate(scenario: Scenario, meshcat=None, progress: bool | None = None,
-             realtime_rate: float = 0.0, html=None, stats: dict | None = None) -> Result:
+             realtime_rate: float = 0.0, html=None, stats: dict | None = None,
+             hand_damping: bool = False) -> Result:
     """Runs the scenario and returns its Result (metrics.summarize(result) reports on it).
+
+    The scenario's backend says what runs it (Backend.runner): the Drake diagram
+    (run_diagram) unless the backend has a harness of its own for the scenario (the rolling
+    backend's integration_scheme lsoda, drake_pinch.backends.lsoda). Either way the Result,
+    its statuses and the arguments below mean the same.
 
     A run that loses a contact or diverges stops early with that status; everything logged up
     to then is kept. So does Ctrl-C, SIGTERM or SIGHUP during the run (status interrupted;
@@ -421,14 +432,30 @@ def simulate(scenario: Scenario, meshcat=None, progress: bool | None = None,
         stats: a dict to fill with the integrator's work: "derivatives", "steps" and
             "switches" ((t, scheme taken, derivatives until then) of integration_scheme "fast";
             empty otherwise).
+        hand_damping: build_diagram's (the one-diagram twin of a hand that damps); such a
+            run is always the diagram's.
     """
+    if hand_damping:
+        return run_diagram(scenario, meshcat=meshcat, progress=progress,
+                           realtime_rate=realtime_rate, html=html, stats=stats,
+                           hand_damping=True)
+    run = make_backend(scenario).runner(meshcat=meshcat, html=html,
+                                        realtime_rate=realtime_rate) or run_diagram
+    return run(scenario, meshcat=meshcat, progress=progress, realtime_rate=realtime_rate,
+               html=html, stats=stats)
+
+
+def run_diagram(scenario: Scenario, meshcat=None, progress: bool | None = None,
+                realtime_rate: float = 0.0, html=None, stats: dict | None = None,
+                hand_damping: bool = False) -> Result:
+    """simulate's runner for the Drake diagram (build_diagram, make_simulator, the monitor)."""
     s = scenario
     progress = s.simulation.progress if progress is None else progress
     if html is not None and meshcat is None:
         from .visualize import start_meshcat
 
         meshcat = start_meshcat()
-    pd = build_diagram(s, meshcat=meshcat)
+    pd = build_diagram(s, meshcat=meshcat, hand_damping=hand_damping)
     simulator, context, init = make_simulator(pd, s, realtime_rate)
     monitor = _Monitor(pd, s, progress)
     from .metrics import Settler
@@ -458,7 +485,7 @@ def simulate(scenario: Scenario, meshcat=None, progress: bool | None = None,
         pd.step_hook.log(context, final=True)
     if stats is not None:
         stats["derivatives"], stats["steps"] = run_counts(simulator, pd)
-        switch = getattr(pd.backend, "scheme_switch", None)
+        switch = pd.backend.scheme_switch
         stats["switches"] = list(switch.switches) if switch is not None else []
     if progress:
         # a closed terminal (SIGHUP) makes stderr fail: the run's data still comes back
