@@ -180,13 +180,15 @@ def _apply_overrides(s, args):
     if args.no_progress:
         changes["simulation.progress"] = False
     out = scenario_variant(s, changes, force=getattr(args, "force", False))
-    if out.simulation.backend == "prototype" and (args.gamma_deg is not None or args.transition):
-        # Section 7's start moves with gamma_s(0), as in reproduce --section 7's cases
+    if args.gamma_deg is not None or args.transition:
+        # a plant whose cases move their start with gamma_s(0) (Backend.start_for_gamma)
+        from .backends import backend_class
         from .gamma import gamma_at
-        from .reproduce7 import start_changes
 
         g0 = math.degrees(gamma_at(out.controller.gamma, 0.0))
-        out = scenario_variant(out, start_changes(s, g0), force=getattr(args, "force", False))
+        start = backend_class(out.simulation.backend).start_for_gamma(s, g0)
+        if start:
+            out = scenario_variant(out, start, force=getattr(args, "force", False))
     return out
 
 

@@ -41,7 +41,7 @@ CONE_KEYS = ("normal_force_3d", "tangential_force_3d", "tangential_force_out_of_
 
 def cone_extras(result: Result) -> dict:
     """The 3-D friction cone per tip at the end, for summary.json's final (from the prototype's
-    contact_cone log, drake_pinch.backends.prototype.CONE_FIELDS): ``normal_force_3d`` f_n (N),
+    contact_cone log, drake_pinch.backends.CONE_FIELDS): ``normal_force_3d`` f_n (N),
     ``tangential_force_3d`` |f_t| (N: the whole tangential force, the friction that carries the
     object's weight included; ``tangential_force`` is its in-plane part),
     ``tangential_force_out_of_plane`` f_t along {P}'s normal (N), ``cone_margin``

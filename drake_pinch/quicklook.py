@@ -113,7 +113,7 @@ def _orientation_error_panel(a, result: Result, ser, live) -> None:
 def _cone_panel(a, result: Result) -> None:
     """|f_t| / (μ f_n) per tip over the run (the 3-D tangential force, the weight-carrying
     friction included), with the cone's edge at 1."""
-    from .backends.prototype import CONE_SIZE, SLIP_MARGIN
+    from .backends import CONE_SIZE, SLIP_MARGIN
 
     cone = result.extras["contact_cone"]
     for i in range(2):

@@ -83,31 +83,19 @@ VARIANT_CHANGES = {
 VARIANTS = VARIANTS + tuple(VARIANT_CHANGES)
 
 
-def start_changes(scenario, gamma0_deg: float) -> dict:
-    """The start of the Section 7 hand for γ_s(0) = gamma0_deg, as scenario_variant changes:
-    the scenario's own start moved with γ_s(0): φ2(0) - φ1(0) keeps its offset from the
-    scenario's γ_s(0) (+10° in both presets: the paper's "initial non-stable position") and
-    φ1(0) moves by half the change, so the presets' symmetric split φ1 = -(φ2 - φ1)/2 stays.
-    The one place both `drake-pinch run proto-* --gamma-deg G` (cli) and reproduce's cases
-    (case_scenario) take the start from: run's case for G is reproduce's."""
-    from .gamma import gamma_at
-
-    shift = gamma0_deg - float(np.degrees(gamma_at(scenario.controller.gamma, 0.0)))
-    return {"initial.relative_orientation_deg": scenario.initial.relative_orientation_deg + shift,
-            "initial.phi1_deg": scenario.initial.phi1_deg - shift / 2}
-
-
 def case_scenario(obj: str, gamma_from: float, gamma_to: float | None = None,
                   variant: str = "full", duration: float = 10.0):
     """The Scenario of one case: a constant γ_s (gamma_to None) or the transition
     gamma_from → gamma_to at t0 = 2 s with rate 10/s (the paper's Section 6 shape, used for
-    Figs. 24-26); the start is start_changes' for γ_s(0) (10° from it). Variants: VARIANTS."""
+    Figs. 24-26); the start is PrototypeBackend.start_for_gamma's for γ_s(0) (10° from it).
+    Variants: VARIANTS."""
+    from .backends.prototype import PrototypeBackend
     from .scenario import load_scenario, scenario_variant, set_field, validate
 
     if variant not in VARIANTS:
         raise ValueError(f"unknown Section 7 variant '{variant}'; variants: {', '.join(VARIANTS)}")
     s = load_scenario(OBJECTS[obj])
-    s = scenario_variant(s, start_changes(s, gamma_from), force=True)
+    s = scenario_variant(s, PrototypeBackend.start_for_gamma(s, gamma_from), force=True)
     g = s.controller.gamma
     if gamma_to is None:
         g.kind, g.gamma_deg = "constant", gamma_from

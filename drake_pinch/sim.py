@@ -418,8 +418,8 @@ def simulate(scenario: Scenario, meshcat=None, progress: bool | None = None,
     """Runs the scenario and returns its Result (metrics.summarize(result) reports on it).
 
     The scenario's backend says what runs it (Backend.runner): the Drake diagram
-    (run_diagram) unless the backend has a harness of its own for the scenario (the rolling
-    backend's integration_scheme lsoda, drake_pinch.backends.lsoda). Either way the Result,
+    (run_diagram) unless the backend has a harness of its own for the scenario (a compiled
+    right-hand side under an ODE solver: drake_pinch.backends.lsoda). Either way the Result,
     its statuses and the arguments below mean the same.
 
     A run that loses a contact or diverges stops early with that status; everything logged up

@@ -13,7 +13,7 @@ it is given a Meshcat) adds:
 - :class:`PinchScene`, the overlays of the paper's figures: the fingertip line t1t2 (dark red),
   the interaction line c1c2 (purple), the contact points and the contact force on the object at
   each c_i (green arrows, ``NEWTONS_PER_METER``) from the contacts port, under ``/drake/pinch``;
-- on a 3-D plant with a contact_cone port (the prototype), :class:`ConeGauges`: per tip, the
+- on a 3-D plant with a contact_cone port, :class:`ConeGauges`: per tip, the
   friction-cone margin |f_t| / (μ f_n) (the whole 3-D tangential force) as a bar beside the
   tip's finger base, ``GAUGE_LENGTH`` long at the cone's edge (a grey frame marks 1; the bar
   turns red when the tip slips), under ``/drake/pinch/cone``, and as the value of a read-out
@@ -225,7 +225,7 @@ class ConeGauges(LeafSystem):
     def __init__(self, meshcat: Meshcat, scenario: Scenario, prefix: str = PREFIX,
                  period: float = 1.0 / FPS):
         super().__init__()
-        from .backends.prototype import CONE_SIZE
+        from .backends import CONE_SIZE
 
         self._meshcat, self._prefix, self._n = meshcat, prefix, CONE_SIZE
         self._x = (0.0, scenario.fingers.spacing)
@@ -357,7 +357,7 @@ def write_replay(result, path, meshcat: Meshcat | None = None) -> Path:
     writes (sim.simulate's html): the geometry-only drawing of its bodies
     (drake_pinch.backends.drawing) posed from the Result's finger_state and object_state, and
     PinchScene from its contacts, between samples by linear interpolation, recorded at FPS.
-    For a run that has no diagram to record (the rolling backend's integration_scheme lsoda).
+    For a run that has no diagram to record (a backend's own harness, Backend.runner).
     Returns the path."""
     from pydrake.systems.analysis import Simulator
     from pydrake.systems.framework import DiagramBuilder

@@ -156,7 +156,8 @@ def test_lsoda_follows_the_transition_of_gamma():
 
 def test_a_signal_ends_an_lsoda_run_with_its_data():
     s = _lsoda(load_scenario("paper-parallel"), **{
-        "simulation.backend": "rolling", "simulation.duration": 2000.0})
+        "simulation.backend": "rolling", "simulation.duration": 2000.0,
+        "simulation.log_period": 0.01})
     timer = threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGTERM))
     timer.start()
     try:
@@ -165,7 +166,7 @@ def test_a_signal_ends_an_lsoda_run_with_its_data():
         timer.cancel()
     assert r.status == "interrupted" and "interrupted by SIGTERM" in r.status_message
     assert 0 < r.status_time < 2000.0
-    assert len(r.t) > 10 and r.t[-1] == pytest.approx(r.status_time, abs=2e-3)
+    assert len(r.t) > 10 and r.t[-1] == pytest.approx(r.status_time, abs=1.1e-2)
     assert np.all(np.isfinite(r.finger_state)) and np.all(r.contacts[:, 0] > 0)
 
 

@@ -142,7 +142,7 @@ LAUGHS = _laughs()
     ("set: {tips.friction: 0.8}\naxes: [{path: tips.friction, values: [1.0]}]",
      "axes[0] ('tips.friction') addresses the same field as set 'tips.friction'"),
     ("axes: [{path: tips, values: [1]}]",
-     "tips is a section, not a value (its fields: damping, friction,"),
+     "tips is a section, not a value (its fields: damping, fem_core_fraction,"),
     ("set: {simulation.plant.time_step: fast}\naxes: [{path: object.mass, values: [0.04]}]",
      "set: simulation.plant.time_step must be a number, got 'fast' (str)"),
     ("axes: [{path: simulation.plant.time_step, values: [fast]}]",

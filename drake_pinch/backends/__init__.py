@@ -44,6 +44,19 @@ import numpy as np
 # normal n_i (unit), tip deformation Δx_i (m, undeformed-sphere penetration).
 CONTACT_FIELDS = ("f", "lambda", "cx", "cy", "nx", "ny", "dx")
 CONTACT_SIZE = len(CONTACT_FIELDS)
+# The contact_cone port, per tip (2 x CONE_SIZE): the friction cone of the 3-D contact force F
+# on the object with its inward normal n: f_n = F.n (N), |f_t| = |F - f_n n| (N, the whole
+# tangential force: the in-plane part of the contacts port and the out-of-plane friction that
+# carries the object's weight), f_t,z = f_t.z_P (N, the out-of-plane part along {P}'s normal),
+# margin = |f_t| / (mu f_n) (1: on the cone), slip = 1 when margin >= SLIP_MARGIN (NaN where
+# the tip does not touch).
+CONE_FIELDS = ("f_n", "f_t", "f_t_z", "margin", "slip")
+CONE_SIZE = len(CONE_FIELDS)
+# SAP's regularised friction keeps each point of a hydroelastic patch inside its cone while it
+# sticks and puts it on the cone while it slides; the patch's total force reaches the cone only
+# when the whole patch slides (partial slip stays inside it). Within 1 % of the edge counts as
+# slipping.
+SLIP_MARGIN = 0.99
 
 
 @dataclass
@@ -65,7 +78,7 @@ class PlantPorts:
             check (sim.py) reads it at every plant step where the backend has one (else it
             reads contacts). Export it where contacts costs more than the geometry.
         contact_cone: optional output port (10) of a 3-D plant: per tip f_n, |f_t|, f_t.z_P,
-            |f_t| / (mu f_n) and a slip flag (drake_pinch.backends.prototype.CONE_FIELDS);
+            |f_t| / (mu f_n) and a slip flag (CONE_FIELDS);
             logged into Result.extras and drawn by the Meshcat view (visualize.ConeGauges).
     """
 
@@ -129,6 +142,13 @@ class Backend(ABC):
         realtime_rate=, html=, stats=) -> Result with simulate's contract (a backend's own
         harness for the scenarios it can run, e.g. the rolling backend's lsoda)."""
         return None
+
+    @classmethod
+    def start_for_gamma(cls, scenario, gamma0_deg: float) -> dict:
+        """Where a run of `scenario` asked for γ_s(0) = gamma0_deg (run/view --gamma-deg,
+        --transition) starts, as scenario_variant changes: {} (the scenario's own start) by
+        default; a plant whose cases move their start with γ_s(0) says how."""
+        return {}
 
     @abstractmethod
     def add_to(self, builder) -> PlantPorts:

@@ -46,28 +46,16 @@ from pydrake.systems.framework import LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource, MatrixGain
 
 from ..drive import back_emf_damping
+from ..gamma import gamma_at
 from ..models import MODELS_DIR, PACKAGE
 from ..profiles import profile_for
 from ..proto_models import prototype_sources
 from ..settle import REST_WINDOW
-from . import CONTACT_SIZE, PlantPorts
+from . import CONE_SIZE, CONTACT_SIZE, SLIP_MARGIN, PlantPorts
 from .hydroelastic import HydroelasticBackend, tip_normal_forces
 
 CONTACT3D_FIELDS = ("cx", "cy", "cz", "nx", "ny", "nz", "Fx", "Fy", "Fz")
 CONTACT3D_SIZE = len(CONTACT3D_FIELDS)
-# The contact_cone port, per tip (2 x CONE_SIZE): the friction cone of the 3-D contact force F
-# on the object with its inward normal n: f_n = F.n (N), |f_t| = |F - f_n n| (N, the whole
-# tangential force: the in-plane part of the contacts port and the out-of-plane friction that
-# carries the object's weight), f_t,z = f_t.z_P (N, the out-of-plane part along {P}'s normal),
-# margin = |f_t| / (mu f_n) (1: on the cone), slip = 1 when margin >= SLIP_MARGIN (NaN where
-# the tip does not touch).
-CONE_FIELDS = ("f_n", "f_t", "f_t_z", "margin", "slip")
-CONE_SIZE = len(CONE_FIELDS)
-# SAP's regularised friction keeps each point of a hydroelastic patch inside its cone while it
-# sticks and puts it on the cone while it slides; the patch's total force reaches the cone only
-# when the whole patch slides (partial slip stays inside it). Within 1 % of the edge counts as
-# slipping.
-SLIP_MARGIN = 0.99
 
 
 def plane_pose(s) -> RigidTransform:
@@ -314,6 +302,17 @@ class PrototypeBackend(HydroelasticBackend):
     # drake_pinch.settle.rest_speed): the discrete 3-D plant's speeds jitter under gravity.
     rest_window = REST_WINDOW
 
+    @classmethod
+    def start_for_gamma(cls, scenario, gamma0_deg: float) -> dict:
+        """The hand's start for γ_s(0) = gamma0_deg: the scenario's own start moved with γ_s(0):
+        φ2(0) - φ1(0) keeps its offset from the scenario's γ_s(0) (+10° in both presets: the
+        paper's "initial non-stable position") and φ1(0) moves by half the change, so the
+        presets' symmetric split φ1 = -(φ2 - φ1)/2 stays. The one place both `drake-pinch run
+        proto-* --gamma-deg G` and reproduce --section 7's cases take the start from."""
+        shift = gamma0_deg - math.degrees(gamma_at(scenario.controller.gamma, 0.0))
+        return {"initial.relative_orientation_deg":
+                scenario.initial.relative_orientation_deg + shift,
+                "initial.phi1_deg": scenario.initial.phi1_deg - shift / 2}
     def __init__(self, scenario):
         super().__init__(scenario)
         self.implicit_damping = not scenario.digital.velocity_estimate
