@@ -249,19 +249,31 @@ def test_dask_engine_without_the_extra_exits_2(tmp_path, capsys, monkeypatch):
     assert not (tmp_path / "o").exists()
 
 
-@pytest.mark.slow
-def test_roa_rolling_expands():
-    """The rolling region-of-attraction study: 12 x 12 x 12 x 6 = 10,368 valid scenarios on the
-    rolling backend's lsoda harness, six objects (three of them polygons)."""
-    from drake_pinch.scenario import parse_scenario
-    from drake_pinch.sweep import study_spec
+def test_roa_rolling_counts_and_its_corners_expand():
+    """The rolling region-of-attraction study: 12 x 12 x 12 x 6 = 10,368 runs counted from its
+    axes before expansion (as the sweep's bound counts them), and the same study with each
+    numeric axis cut to its two ends expands to valid scenarios for all six objects on the
+    rolling backend's lsoda harness (the whole expansion is minutes of YAML: the sweep's)."""
+    from importlib import resources
 
-    runs = study_spec("roa_rolling").runs
-    assert len(runs) == 10368
-    s = parse_scenario(runs[-1].scenario_yaml, force=True)
-    assert s.simulation.backend == "rolling"
-    assert s.simulation.simulator.integration_scheme == "lsoda"
-    assert s.object.shape == "polygon" and len(s.object.vertices) == 5
+    import yaml
+
+    from drake_pinch.scenario import parse_scenario
+    from drake_pinch.sweep import _axis_count, load_spec
+
+    text = resources.files("drake_pinch.studies").joinpath("roa_rolling.yaml").read_text()
+    raw = yaml.safe_load(text)
+    assert [_axis_count(ax) for ax in raw["axes"]] == [12, 12, 12, 6]
+    runs = load_spec(Path("roa_rolling.yaml"), text.replace("num: 12", "num: 2")).runs
+    assert len(runs) == 2 * 2 * 2 * 6
+    shapes = []
+    for run in runs:
+        s = parse_scenario(run.scenario_yaml, force=True)
+        assert s.simulation.backend == "rolling"
+        assert s.simulation.simulator.integration_scheme == "lsoda"
+        shapes.append((s.object.shape, len(s.object.vertices)))
+    assert sorted(set(shapes)) == [("halfdisk", 0), ("parallel", 0), ("polygon", 5),
+                                   ("polygon", 6), ("polygon", 8), ("trapezoid", 0)]
 
 
 def test_every_shipped_study_expands_to_valid_scenarios():
@@ -276,7 +288,7 @@ def test_every_shipped_study_expands_to_valid_scenarios():
               "roa_rolling": 10368}
     assert set(study_names()) == set(counts)
     for name, n in counts.items():
-        if name == "roa_rolling":  # ~2 min of validation: test_roa_rolling_expands
+        if name == "roa_rolling":  # minutes of YAML: test_roa_rolling_counts_and_its_corners_expand
             continue
         spec = study_spec(name)
         assert len(spec.runs) == n, name
