@@ -18,7 +18,7 @@ from .kinematics import finger_models
 from .profiles import profile_for
 from .scenario import Scenario, ScenarioError
 
-FORCE_RTOL = 0.005  # the solver's own target; the issue allows 2 %
+FORCE_RTOL = 0.005  # the solver's own target; the acceptance allows 2 %
 
 
 @dataclass

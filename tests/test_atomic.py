@@ -1,4 +1,4 @@
-"""Issue 10 item 1: results are written atomically (a kill at any moment of a save leaves the old
+"""Results are written atomically (a kill at any moment of a save leaves the old
 result or the new one, whole, with a summary that matches it), and SIGTERM / SIGHUP end a run as
 Ctrl-C does (the data up to then saved with status interrupted)."""
 

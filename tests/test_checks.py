@@ -1,4 +1,4 @@
-"""Issue 10 item 2: the grasp-loss, NaN and divergence checks do not depend on log_period (they
+"""The grasp-loss, NaN and divergence checks do not depend on log_period (they
 run at every plant step, at least every sim.CHECK_PERIOD), and a loss is reported at its true
 time. The example: a trapezoid at tips.friction 0.05 slips out of the grasp at ~0.044 s."""
 
@@ -10,7 +10,7 @@ from drake_pinch.scenario import parse_scenario
 from drake_pinch.sim import GAP_GRACE_S, simulate
 
 _CACHE = {}
-#: The issue's example: the default scenario with a trapezoid and tips.friction 0.05.
+#: The example: the default scenario with a trapezoid and tips.friction 0.05.
 SLIP = "name: slip\nobject: {shape: trapezoid}\ntips: {friction: 0.05}\n"
 
 

@@ -158,9 +158,9 @@ def test_prototype_holds_the_object_under_gravity(preset, gamma_deg):
     # 0.4 mm/s, the mean joint speeds at 0.008-0.0097 rad/s, by the report's rest statistic
     # at or just under its 1e-2 bound), it does not fall or run away.
     assert h["object_drift_speed"] < 1e-3  # m/s
-    assert abs(h["object_drop"]) < 1e-3  # m, after settling (the issue allows 5 mm)
+    assert abs(h["object_drop"]) < 1e-3  # m, after settling (5 mm is the acceptance bound)
     assert max(h["tip_slip"]) < 1e-3  # m
-    # rad/s, the mean over 0.1 s (the encoder jitter aside); 1e-2 is the issue's bound at 10 s
+    # rad/s, the mean over 0.1 s (the encoder jitter aside); 1e-2 is the bound at 10 s
     assert h["end_mean_joint_speed"] < 2e-2
     assert max(abs(q) for q in h["held_joints_deg"]) < 0.5  # joint 1 "stationary"
     # The ring tip mesh is exact only near its equator (z = 0 of link 3, the grasp plane; its

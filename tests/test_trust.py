@@ -1,4 +1,4 @@
-"""Hostile input (issue 10, items 3-6 and 8): every value validated before the run, outputs only
+"""Hostile input: every value validated before the run, outputs only
 where the user said, every option checked before the run, corrupt results named, progress
 without carriage returns off a terminal.
 

@@ -136,7 +136,7 @@ class HydroelasticBackend(Backend):
 
     name = "hydroelastic"
     implicit_damping = True
-    # The acceptance: parallel faces 0.1° parallelism and 0.2° on eq. 27; other shapes
+    # The acceptance bounds: parallel faces 0.1° parallelism and 0.2° on eq. 27; other shapes
     # 0.3° on every angle relation; 0.02 N; 1e-3 rad/s.
     tolerances = {"parallel_deg": 0.1, "parallel_deg_other": 0.3, "force_N": 0.02,
                   "angle_deg": 0.2, "angle_deg_other": 0.3, "speed": 1e-3, "dx2": None}

@@ -1,4 +1,4 @@
-# The two gains of eq. (11) (issue 9): joint damping k_v x desired grasp force f_d on the
+# The two gains of eq. (11): joint damping k_v x desired grasp force f_d on the
 # parallel object from the paper's start (contacts at +-4 mm, phi2(0) - phi1(0) = 95 deg),
 # gamma_s = 0: 6 x 6 hydroelastic runs of 3 s. The paper's gains are k_v = 0.005 N m s/rad and
 # f_d = 4 N.

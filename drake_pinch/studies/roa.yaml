@@ -1,4 +1,4 @@
-# Region of attraction (issue 9): from which starts does the controller reach a static grasp?
+# Region of attraction: from which starts does the controller reach a static grasp?
 # The paper's start is h1 - h2 = 8 mm (contacts at +-4 mm about the COM) and
 # phi2(0) - phi1(0) = 95 deg; its Section 6 runs start there only. Here the start sweeps the
 # contact height difference h1 - h2 (zipped: h1 = -h2) and the initial relative orientation

@@ -1,4 +1,4 @@
-# What the controller does not know (issue 9): the object's mass and shape, the friction and
+# What the controller does not know: the object's mass and shape, the friction and
 # the tip modulus. Eight seeded random convex polygons (5-8 vertices, 16-22 mm wide, so the
 # fingers 20 mm apart squeeze them, 24-40 mm tall) x a Latin hypercube of 8 (mass, friction,
 # modulus) triples: 64 hydroelastic runs of 3 s at the paper's start and gamma_s = 0. The
