@@ -43,8 +43,9 @@ MODES = ("lockstep", "realtime")
 
 
 #: The default watchdog / silence limit (wall s): a lockstep plant may be much slower than real
-#: time (2 s covers the slowest periods seen on a loaded machine); in realtime 0.5 s.
-TIMEOUT_S = {"lockstep": 2.0, "realtime": 0.5}
+#: time, and an in-process controller on a loaded machine was seen silent for more than 2 s
+#: (10 s); in realtime 0.5 s.
+TIMEOUT_S = {"lockstep": 10.0, "realtime": 0.5}
 DAMPING = ("hand", "controller")
 
 
