@@ -32,3 +32,26 @@ def run_case(preset, gamma_deg=None, transition=False, backend="hydroelastic", d
 @pytest.fixture(scope="session")
 def case():
     return run_case
+
+
+class _Ran(Exception):
+    pass
+
+
+@pytest.fixture
+def no_run(monkeypatch):
+    """Any simulation, live view or reproduction fails the test (raises the returned
+    exception class)."""
+    def refuse(*args, **kwargs):
+        raise _Ran("a simulation started although the input was bad")
+
+    import drake_pinch.reproduce
+    import drake_pinch.sim
+    import drake_pinch.view
+    import drake_pinch.visualize
+
+    monkeypatch.setattr(drake_pinch.sim, "simulate", refuse)
+    monkeypatch.setattr(drake_pinch.view, "run_view", refuse)
+    monkeypatch.setattr(drake_pinch.visualize, "start_meshcat", refuse)
+    monkeypatch.setattr(drake_pinch.reproduce, "run_cases", refuse)
+    return _Ran  # what a test expects where the run is meant to start

@@ -42,27 +42,6 @@ from drake_pinch.text import printable, safe_folder_name
 ROOT = os.geteuid() == 0
 
 
-class _Ran(Exception):
-    pass
-
-
-@pytest.fixture
-def no_run(monkeypatch):
-    """Any simulation, live view or reproduction fails the test."""
-    def refuse(*args, **kwargs):
-        raise _Ran("a simulation started although the input was bad")
-
-    import drake_pinch.reproduce
-    import drake_pinch.sim
-    import drake_pinch.view
-    import drake_pinch.visualize
-
-    monkeypatch.setattr(drake_pinch.sim, "simulate", refuse)
-    monkeypatch.setattr(drake_pinch.view, "run_view", refuse)
-    monkeypatch.setattr(drake_pinch.visualize, "start_meshcat", refuse)
-    monkeypatch.setattr(drake_pinch.reproduce, "run_cases", refuse)
-
-
 def _main(capsys, argv):
     code = main(argv)
     cap = capsys.readouterr()
@@ -233,7 +212,7 @@ def test_cost_bounds_apply_after_the_command_line_overrides(tmp_path, capsys, no
     code, err = _main(capsys, ["run", "paper-parallel", "--duration", "1e6", "--time-step",
                                "1e-5", "--out", str(tmp_path / "o")])
     _one_line_exit_2(code, err, "1e+11 plant steps")
-    with pytest.raises(_Ran):  # forced: validation passes and the run starts
+    with pytest.raises(no_run):  # forced: validation passes and the run starts
         main(["run", "paper-parallel", "--duration", "1e6", "--time-step", "1e-5", "--force",
               "--out", str(tmp_path / "o"), "--debug"])
 
@@ -269,7 +248,7 @@ def test_scenario_name_cannot_leave_runs(tmp_path, monkeypatch, capsys, no_run, 
     monkeypatch.chdir(work)
     path = work / "n.yaml"
     path.write_text(f"name: {json.dumps(name)}\n")
-    with pytest.raises(_Ran):  # the folder is made before the run, which no_run stops
+    with pytest.raises(no_run):  # the folder is made before the run, which no_run stops
         main(["run", str(path), "--debug"])
     err = capsys.readouterr().err
     assert (work / "runs" / f"{folder}-hydroelastic").is_dir()

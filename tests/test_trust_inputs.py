@@ -3,7 +3,7 @@ samples, a rolling run's logged samples, Section 7's settings and meshes, tip ra
 millimetres, objects thinner than the contact patch, files that are folders or devices, a save
 on a full disk, `view`'s port and --max-time, a γ_s source in degrees wired from Python.
 
-The bad-input cases run under the `no_run` fixture (test_trust.py's): any simulation fails the
+The bad-input cases run under the `no_run` fixture (conftest.py): any simulation fails the
 test, so each also proves "before the run".
 """
 
@@ -21,24 +21,6 @@ from drake_pinch.result import Result
 from drake_pinch.scenario import ScenarioError, load_scenario, scenario_variant
 
 ROOT = os.geteuid() == 0
-
-
-class _Ran(Exception):
-    pass
-
-
-@pytest.fixture
-def no_run(monkeypatch):
-    def refuse(*args, **kwargs):
-        raise _Ran("a simulation started although the input was bad")
-
-    import drake_pinch.sim
-    import drake_pinch.view
-    import drake_pinch.visualize
-
-    monkeypatch.setattr(drake_pinch.sim, "simulate", refuse)
-    monkeypatch.setattr(drake_pinch.view, "run_view", refuse)
-    monkeypatch.setattr(drake_pinch.visualize, "start_meshcat", refuse)
 
 
 def _exit(capsys, argv, code_expected, expected, started=False):

@@ -225,6 +225,18 @@ class ProtoObserver(LeafSystem):
             planar[i * CONTACT_SIZE:(i + 1) * CONTACT_SIZE] = [0.0, 0.0, math.nan, math.nan,
                                                                n2[0], n2[1], self._r - d]
             spatial[i * CONTACT3D_SIZE + 3: i * CONTACT3D_SIZE + 9] = [*n_W, 0.0, 0.0, 0.0]
+        def put(i, F, c_W):
+            """Tip i's contact: F (N) on the object at c_W, both in {W}."""
+            F_P = _mtv(R_WP, F)
+            c_P = _mtv(R_WP, (c_W[0] - p_WP[0], c_W[1] - p_WP[1], c_W[2] - p_WP[2]))
+            n2 = n2s[i]
+            base = i * CONTACT_SIZE
+            planar[base: base + 4] = [F_P[0] * n2[0] + F_P[1] * n2[1],
+                                      -F_P[0] * n2[1] + F_P[1] * n2[0], c_P[0], c_P[1]]
+            b3 = i * CONTACT3D_SIZE
+            spatial[b3: b3 + 3] = c_W
+            spatial[b3 + 6: b3 + 9] = F
+
         results: ContactResults = self._results.Eval(context)
         for k in range(results.num_hydroelastic_contacts()):
             info = results.hydroelastic_contact_info(k)
@@ -238,39 +250,20 @@ class ProtoObserver(LeafSystem):
                 continue
             if other not in self._tip_ids:
                 continue
-            i = self._tip_ids.index(other)
             F = info.F_Ac_W().translational().tolist()
             if id_M != self._obj_id:  # F_Ac_W acts on M's body; F_obj on the object
                 F = [-F[0], -F[1], -F[2]]
-            c_W = surface.centroid().tolist()
-            F_P = _mtv(R_WP, F)
-            c_P = _mtv(R_WP, (c_W[0] - p_WP[0], c_W[1] - p_WP[1], c_W[2] - p_WP[2]))
-            n2 = n2s[i]
-            base = i * CONTACT_SIZE
-            planar[base: base + 4] = [F_P[0] * n2[0] + F_P[1] * n2[1],
-                                      -F_P[0] * n2[1] + F_P[1] * n2[0], c_P[0], c_P[1]]
-            b3 = i * CONTACT3D_SIZE
-            spatial[b3: b3 + 3] = c_W
-            spatial[b3 + 6: b3 + 9] = F
+            put(self._tip_ids.index(other), F, surface.centroid().tolist())
         for k in range(results.num_deformable_contacts()):  # tips.model "deformable"
             info = results.deformable_contact_info(k)
             id_A, id_B = info.id_A().get_value(), info.id_B().get_value()
             other = id_B if id_A == self._obj_id else id_A
             if self._obj_id not in (id_A, id_B) or other not in self._tip_ids:
                 continue
-            i = self._tip_ids.index(other)
             F = info.F_Ac_W().translational().tolist()  # on A's body, at the mesh centroid
             if id_A != self._obj_id:
                 F = [-F[0], -F[1], -F[2]]
-            c_W = info.contact_mesh().centroid().tolist()
-            F_P = _mtv(R_WP, F)
-            c_P = _mtv(R_WP, (c_W[0] - p_WP[0], c_W[1] - p_WP[1], c_W[2] - p_WP[2]))
-            n2 = n2s[i]
-            base = i * CONTACT_SIZE
-            planar[base: base + 4] = [F_P[0] * n2[0] + F_P[1] * n2[1],
-                                      -F_P[0] * n2[1] + F_P[1] * n2[0], c_P[0], c_P[1]]
-            spatial[i * CONTACT3D_SIZE: i * CONTACT3D_SIZE + 3] = c_W
-            spatial[i * CONTACT3D_SIZE + 6: i * CONTACT3D_SIZE + 9] = F
+            put(self._tip_ids.index(other), F, info.contact_mesh().centroid().tolist())
         cone = [math.nan] * (2 * CONE_SIZE)
         for i in range(2):
             b3 = i * CONTACT3D_SIZE
