@@ -62,6 +62,13 @@ MAX_STEP = 0.1
 #: and what was integrated after it is dropped.
 SETTLE_BATCH = 0.25
 
+#: A run whose LSODA steps stay below STALL_STEP (s) for STALL_STEPS steps in a row has
+#: stalled: the right-hand side switches back and forth there (measured: tips pulling off the
+#: object, normal force -0.004 N, steps of 0.4-20 ns for 10^6 steps), and LSODA would creep on
+#: without end. A healthy run takes 10^2-10^4 steps per simulated second. The run ends with
+#: status "diverged" at that time.
+STALL_STEP, STALL_STEPS = 1e-6, 20000
+
 #: Layout of the parameter vector of the compiled right-hand side: the plant's P
 #: (rolling_model._P_SIZE), the controller's model (8), γ_s's schedule (gamma_params, 5), f_d, k_v.
 _P_END, _C_END, _G_END = 19, 27, 32
@@ -264,7 +271,7 @@ def run_lsoda(scenario, meshcat=None, progress: bool | None = None, realtime_rat
     check_Y = np.zeros((len(check_T), N_STATE))
     counters = np.array([1, 1, 1], dtype=np.int64)
     gap = np.array([-1.0, 0.0, 0.0])
-    steps, bar, last_print, t_end = 0, None, -1.0, 0.0
+    steps, bar, last_print, t_end, tiny = 0, None, -1.0, 0.0, 0
     pending_T, pending_Y = [], []  # settle checks not yet offered to the settler
     t0 = time.perf_counter()
     try:
@@ -277,6 +284,13 @@ def run_lsoda(scenario, meshcat=None, progress: bool | None = None, realtime_rat
                 if solver.status == "failed":
                     status, status_time = "diverged", solver.t
                     message = f"the simulation failed at t = {solver.t:.4f} s: LSODA failed"
+                    break
+                tiny = tiny + 1 if solver.step_size < STALL_STEP else 0
+                if tiny >= STALL_STEPS or solver.step_size <= 0.0:
+                    status, status_time = "diverged", solver.t
+                    message = (f"the simulation stalled at t = {solver.t:.4f} s: {STALL_STEPS} "
+                               f"LSODA steps in a row below {STALL_STEP:g} s")
+                    t_end = solver.t
                     break
                 t_end = solver.t
                 mc, fail, kind = after_step(t_end, work.rwork, work.iwork, K.A, K.lines,
