@@ -191,3 +191,23 @@ def test_html_is_replayed_from_the_result(tmp_path):
     assert r.status == "ok"
     text = path.read_text()
     assert "animation" in text and len(text) > 100_000
+
+
+def test_a_start_whose_tips_pull_off_ends_diverged_not_hung():
+    """A six-sided polygon held 16 mm below its COM at φ2(0) − φ1(0) = 146°: the tips pull off
+    the object and LSODA's steps shrink to nanoseconds (it crept on for minutes before the
+    stall rule). The run ends diverged at the stall, well inside its 4 s, and what it logged up
+    to there is finite."""
+    s = _lsoda(load_scenario("paper-parallel"), **{
+        "simulation.backend": "rolling", "simulation.duration": 4.0,
+        "simulation.log_period": 0.01, "controller.gamma.gamma_deg": 0.0,
+        "initial.contact_heights": [-0.016, -0.016],
+        "initial.relative_orientation_deg": 145.9090909090909,
+        "initial.phi1_deg": -72.95454545454545, "object.shape": "polygon",
+        "object.vertices": [[0.00818239, 0.00937446], [-0.00174329, 0.0167489],
+                            [-0.00847676, 0.00803203], [-0.00880605, -0.00811916],
+                            [0.00184397, -0.0180126], [0.00899975, -0.00802363]]})
+    r = simulate(s)
+    assert r.status == "diverged" and "stalled" in r.status_message
+    assert 0.1 < r.status_time < 4.0
+    assert np.all(np.isfinite(r.finger_state))
