@@ -105,6 +105,15 @@ def compare(rolling: list[dict], hydro: list[dict]) -> None:
                   f"h2={ident(h)[4] * 1e3:.1f} mm: rolling {ROLLING_CLASSES[cr]} "
                   f"({r['message'][:70]}), hydroelastic {ROLLING_CLASSES[ch]}")
     print("spot-check:", ", ".join(f"{k} {v}" for k, v in agree.items()))
+    pairs = {}
+    for h in hydro:
+        r = roll.get(ident(h))
+        if r is not None:
+            key = (ROLLING_CLASSES[rolling_class(r)], ROLLING_CLASSES[rolling_class(h)])
+            pairs[key] = pairs.get(key, 0) + 1
+    print("| rolling | hydroelastic | starts |\n|---|---|---|")
+    for (cr, ch), n in sorted(pairs.items(), key=lambda kv: -kv[1]):
+        print(f"| {cr} | {ch} | {n} |")
 
 
 def main():

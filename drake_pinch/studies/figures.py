@@ -454,6 +454,7 @@ def roa_rolling(out: Path, rows: list[dict]) -> list[Path]:
     relative orientation; summary.md with the counts per object and class, and how many of
     the holding runs would slip at each tip friction of FRICTION (their largest force angle
     after 10 ms beyond atan(mu))."""
+    rows = sorted(rows, key=lambda r: r["index"])  # the objects in the SPEC's order
     keys = []
     for r in rows:
         key = (r["object.shape"], str(r["object.vertices"]))
