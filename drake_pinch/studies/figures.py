@@ -420,9 +420,12 @@ def section7(out: Path, rows: list[dict]) -> list[Path]:
 # ---------------------------------------------------------------------------------------------
 #: roa_rolling's classes: no start; grasp lost or diverged; holding at the cap, still moving;
 #: holding, near rest (NEAR_FORCE_N, NEAR_SPEED); a static grasp (the report's tolerances).
+#: Last, holding a full turn away: the tips rolled through φ2 − φ1 = 180° (the top of eq. (32)'s
+#: z = 1 − cos φ) to the next equilibrium of the model, 360° (|eq. (27) error| > WOUND_DEG).
 ROLLING_CLASSES = ("no start", "lost or diverged", "holding, still moving",
-                   "holding, near rest", "static grasp")
-ROLLING_COLOURS = ["0.82", "tab:red", "tab:orange", "khaki", "tab:green"]
+                   "holding, near rest", "static grasp", "holding a turn away")
+ROLLING_COLOURS = ["0.82", "tab:red", "tab:orange", "khaki", "tab:green", "tab:purple"]
+WOUND_DEG = 90.0
 NEAR_FORCE_N = 0.05  # |f_c - f_d| at the cap
 NEAR_SPEED = 0.05  # rad/s: the joints' largest speed at the cap
 FRICTION = (0.3, 0.5, 1.0)  # the tip friction coefficients the slip counts are given for
@@ -434,6 +437,9 @@ def rolling_class(r) -> int:
         return 0
     if r["status"] != "ok":
         return 1
+    e = r.get("eq27_error_deg")
+    if e is not None and abs(e) > WOUND_DEG:
+        return 5
     if _static(r):
         return 4
     fc, qd = r.get("res_fc_N"), r.get("res_qdot_rad_s")
@@ -509,7 +515,9 @@ def roa_rolling(out: Path, rows: list[dict]) -> list[Path]:
           f"the rolling backend (integration_scheme lsoda), {_run_lengths(rows)} per run. "
           f"Near rest: holding at the end with |f_c − f_d| ≤ {NEAR_FORCE_N} N and every joint "
           f"slower than {NEAR_SPEED} rad/s; static: within the report's tolerances (1e-4 N, "
-          "1e-3 rad/s) to the end. The rolling model does not slip; the last columns count "
+          "1e-3 rad/s) to the end; a turn away: holding with φ2 − φ1 more than "
+          f"{WOUND_DEG:g}° from eq. (27) (the tips rolled through 180° to the model's next "
+          "equilibrium, 360°). The rolling model does not slip; the last columns count "
           "the holding runs whose largest force angle after 10 ms lies outside the friction "
           "cone atan(μ) (they would slip on tips of that friction).", "",
           *_table(["object", "runs", *ROLLING_CLASSES,
