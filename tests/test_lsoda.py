@@ -158,7 +158,7 @@ def test_a_signal_ends_an_lsoda_run_with_its_data():
     s = _lsoda(load_scenario("paper-parallel"), **{
         "simulation.backend": "rolling", "simulation.duration": 2000.0,
         "simulation.log_period": 0.01})
-    timer = threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGTERM))
+    timer = threading.Timer(3.0, os.kill, (os.getpid(), signal.SIGTERM))  # the run: > 10 s
     timer.start()
     try:
         r = simulate(s)
