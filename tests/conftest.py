@@ -55,3 +55,12 @@ def no_run(monkeypatch):
     monkeypatch.setattr(drake_pinch.visualize, "start_meshcat", refuse)
     monkeypatch.setattr(drake_pinch.reproduce, "run_cases", refuse)
     return _Ran  # what a test expects where the run is meant to start
+
+
+def alive(pid: int) -> bool:
+    """Whether process pid still runs (a zombie does not count)."""
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False

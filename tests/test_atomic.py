@@ -12,6 +12,7 @@ import time
 
 import numpy as np
 import pytest
+from conftest import alive
 
 from drake_pinch import metrics
 from drake_pinch.result import Result, file_sha256
@@ -180,14 +181,6 @@ def _children(pid: int) -> set[int]:
     return out
 
 
-def _alive(pid: int) -> bool:
-    try:
-        with open(f"/proc/{pid}/stat") as fh:
-            return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
-    except OSError:
-        return False
-
-
 @pytest.mark.skipif(not os.path.isdir("/proc"), reason="reads the process table from /proc")
 def test_sigterm_stops_reproduce_and_its_workers(tmp_path):
     """reproduce runs its cases in worker processes: SIGTERM stops it as Ctrl-C does (exit 3)
@@ -211,6 +204,6 @@ def test_sigterm_stops_reproduce_and_its_workers(tmp_path):
     assert p.returncode == 3, stderr
     assert "interrupted" in stderr
     deadline = time.monotonic() + 10
-    while any(_alive(w) for w in workers) and time.monotonic() < deadline:
+    while any(alive(w) for w in workers) and time.monotonic() < deadline:
         time.sleep(0.2)
-    assert not any(_alive(w) for w in workers), "a worker outlived reproduce"
+    assert not any(alive(w) for w in workers), "a worker outlived reproduce"

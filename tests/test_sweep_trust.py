@@ -18,6 +18,7 @@ import time
 from pathlib import Path
 
 import pytest
+from conftest import alive
 
 import drake_pinch.sweep as sweep_module
 from drake_pinch.cli import main
@@ -92,14 +93,6 @@ def _children(pid: int) -> set[int]:
         out |= kids
         todo += kids
     return out
-
-
-def _alive(pid: int) -> bool:
-    try:
-        with open(f"/proc/{pid}/stat") as fh:
-            return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
-    except OSError:
-        return False
 
 
 # --- SPEC files loaded as safely and strictly as scenarios ------------------------------------
@@ -332,9 +325,9 @@ def test_sigkill_of_a_sweep_leaves_no_worker_and_the_lock_free(tmp_path):
     proc.send_signal(signal.SIGKILL)  # the sweep only: its workers are on their own
     proc.wait()
     deadline = time.monotonic() + 5.0
-    while any(_alive(w) for w in workers) and time.monotonic() < deadline:
+    while any(alive(w) for w in workers) and time.monotonic() < deadline:
         time.sleep(0.1)
-    left = [w for w in workers if _alive(w)]
+    left = [w for w in workers if alive(w)]
     for w in left:  # do not leave them to the rest of the suite
         os.kill(w, signal.SIGKILL)
     assert not left, "a worker outlived its sweep by 5 s"
@@ -383,9 +376,9 @@ def test_sigterm_of_a_sweep_of_generated_models_leaves_no_model_folder(tmp_path)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 3 and "--resume" in err, err
     deadline = time.monotonic() + 10.0
-    while any(_alive(w) for w in workers) and time.monotonic() < deadline:
+    while any(alive(w) for w in workers) and time.monotonic() < deadline:
         time.sleep(0.1)
-    assert not any(_alive(w) for w in workers)
+    assert not any(alive(w) for w in workers)
     assert [p.name for p in tmp.iterdir() if p.name.startswith("drake_pinch_models_")] == []
 
 
