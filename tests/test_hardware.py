@@ -28,7 +28,7 @@ from drake_pinch.hardware.interface import (
     decode_status,
     encode_status,
 )
-from drake_pinch.hardware.standin import StandIn
+from drake_pinch.hardware.standin import KernelStandIn, StandIn
 from drake_pinch.scenario import load_scenario, scenario_variant
 from drake_pinch.sim import simulate
 
@@ -46,12 +46,12 @@ def _scenario(backend: str, duration: float, gamma_deg: float = 90.0):
         "simulation.progress": False, "controller.gamma.gamma_deg": gamma_deg})
 
 
-def _in_process(s, timing, damping):
+def _in_process(s, timing, damping, hand_class=StandIn):
     """Hand (this thread) and controller (another thread) on one memq:// DrakeLcm."""
     from pydrake.lcm import DrakeLcm
 
     lcm = DrakeLcm("memq://")
-    hand = StandIn(s, timing, damping=damping)
+    hand = hand_class(s, timing, damping=damping)
     control = {}
 
     def serve():
@@ -64,11 +64,16 @@ def _in_process(s, timing, damping):
     return run, control["out"]
 
 
-@pytest.mark.parametrize("backend, damping", [("rolling", "hand"), ("hydroelastic", "hand")])
-def test_memq_controller_and_hand_reproduce_one_diagram(backend, damping):
+@pytest.mark.parametrize("backend, damping, hand_class", [
+    ("rolling", "hand", StandIn), ("hydroelastic", "hand", StandIn),
+    # the rolling model's kernels stepped by fixed-step RK4 at <= 0.25 ms (hardware.kernel_plant)
+    # against the diagram's error-controlled integrator at accuracy 1e-8: measured 2e-8 rad
+    ("rolling", "hand", KernelStandIn)])
+def test_memq_controller_and_hand_reproduce_one_diagram(backend, damping, hand_class):
     s = _scenario(backend, 0.1)
     timing = Timing("lockstep", 1e-3, s.digital.compute_delay).check()
-    run, (log, report, code) = _in_process(s, timing, damping)
+    run, (log, report, code) = _in_process(s, timing, damping, hand_class)
+    assert run.stats["plant"] == hand_class.plant_kind
     assert run.code == 0 and code == 0, (run.result.status_message, report)
     ref = simulate(reference_scenario(s, timing), progress=False,
                    hand_damping=damping == "hand")

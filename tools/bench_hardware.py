@@ -2,16 +2,18 @@
 
 Usage: python tools/bench_hardware.py [--scenario paper-parallel] [--backend rolling]
                                       [--gamma-deg 90] [--duration 3] [--period 0.001]
-                                      [--damping hand] [--accuracy 1e-3] [--out DIR]
+                                      [--damping hand] [--accuracy 1e-3] [--scheme S]
+                                      [--fixed-step] [--out DIR]
 
 Runs `drake-pinch hil --mode realtime` without the one-diagram reference and prints what the
 hand measured: the share of periods whose command arrived by the period's boundary (the 1 kHz
 deadline), the share of periods the plant itself kept real time, the round-trip latency and
 the jitter of the status period (percentiles, ms), and the load average before and after (the
-machine may be shared: compare figures taken at similar load only). --accuracy sets the rolling
-plant's simulation.simulator.accuracy (default 1e-3 here: 9 derivative evaluations per 1 ms
-period against ~240 at the scenario default 1e-8, the same pose to 1e-5 rad after 0.3 s from
-the paper's start at 90 deg; the error-controlled step restarts at every torque step).
+machine may be shared: compare figures taken at similar load only). The rolling plant's hand
+steps the compiled kernels (docs/hardware.md, "The hand's plant") under the default
+integration_scheme lsoda; --scheme auto (or another Drake scheme) makes it the diagram, whose
+integrator --accuracy sets (default 1e-3 here: 9 derivative evaluations per 1 ms period), and
+--fixed-step steps that scheme at the period without error control.
 """
 
 import argparse
@@ -34,12 +36,22 @@ def main() -> None:
     ap.add_argument("--period", type=float)
     ap.add_argument("--damping", default="hand", choices=("hand", "controller"))
     ap.add_argument("--accuracy", type=float, default=1e-3)
+    ap.add_argument("--scheme", help="simulation.simulator.integration_scheme of the hand's "
+                    "plant (default the scenario's; e.g. runge_kutta2)")
+    ap.add_argument("--fixed-step", action="store_true",
+                    help="no error control: the scheme steps at max_step_size = the period")
     ap.add_argument("--out", help="keep the run here (default a temporary folder)")
     a = ap.parse_args()
     s = scenario_variant(load_scenario(a.scenario), {
         "simulation.backend": a.backend, "simulation.duration": a.duration,
         "simulation.progress": False, "controller.gamma.kind": "constant",
         "controller.gamma.gamma_deg": a.gamma_deg, "simulation.simulator.accuracy": a.accuracy})
+    if a.scheme:
+        s = scenario_variant(s, {"simulation.simulator.integration_scheme": a.scheme})
+    if a.fixed_step:
+        s = scenario_variant(s, {"simulation.simulator.use_error_control": False,
+                                 "simulation.simulator.max_step_size":
+                                     control_period(s, a.period)})
     timing = Timing("realtime", control_period(s, a.period), s.digital.compute_delay).check()
     load0 = os.getloadavg()
     with tempfile.TemporaryDirectory() as tmp:
@@ -48,8 +60,9 @@ def main() -> None:
     load1 = os.getloadavg()
     h = c["hand"]
     print(f"{a.scenario} on {a.backend}, gamma_s = {a.gamma_deg:g} deg, {a.duration:g} s, "
-          f"T = {timing.period * 1e3:g} ms, damping by {a.damping}, accuracy {a.accuracy:g}, "
-          f"{c['url']}")
+          f"T = {timing.period * 1e3:g} ms, damping by {a.damping}, hand's plant: "
+          f"{c['hand'].get('plant', '?')} (scheme {s.simulation.simulator.integration_scheme}"
+          f", accuracy {a.accuracy:g}), {c['url']}")
     print(format_realtime(h).strip())
     print(f"hand: {h['periods']} periods in {h['wall_s']:.2f} s wall "
           f"({h['sim_time_s'] / h['wall_s']:.3f}x real time); controller: "

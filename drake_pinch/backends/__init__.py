@@ -143,6 +143,12 @@ class Backend(ABC):
         harness for the scenarios it can run, e.g. the rolling backend's lsoda)."""
         return None
 
+    def compiled_kernels(self) -> bool:
+        """True where the scenario's plant runs on compiled kernels outside the Drake diagram
+        (the rolling backend under integration_scheme lsoda): the stand-in hand then steps
+        those kernels itself (drake_pinch.hardware.kernel_plant)."""
+        return False
+
     @classmethod
     def start_for_gamma(cls, scenario, gamma0_deg: float) -> dict:
         """Where a run of `scenario` asked for γ_s(0) = gamma0_deg (run/view --gamma-deg,

@@ -328,6 +328,9 @@ class RollingBackend(Backend):
 
     sources = None  # the controller's Sources (add_observers)
 
+    def compiled_kernels(self) -> bool:
+        return self.scenario.simulation.simulator.integration_scheme == LSODA_SCHEME
+
     def runner(self, meshcat=None, html=None, realtime_rate: float = 0.0):
         """integration_scheme lsoda: the compiled kernels under LSODA (backends.lsoda), where
         it can run the scenario; otherwise the diagram."""

@@ -96,9 +96,14 @@ class DigitalController:
         self.controller.GetInputPort("gamma_s").FixValue(c, [gamma])
         self.controller.GetInputPort("f_d").FixValue(c, [self.s.controller.f_d])
         u = np.array(self.port.Eval(c), float)
+        # the full eq. (11) for the log: the port's own where it is the full one, else
+        # (torque_without_damping) less k_v q̇ of the same sample, as the "torque" port
+        # computes it (one evaluation of the controller per period, not two)
+        full = u.copy() if self.damping != "hand" else \
+            u - self.s.controller.k_v * self.sample[NUM_JOINTS:]
         if self.limit > 0:
             u = np.clip(u, -self.limit, self.limit)
-        return u, np.array(self.full.Eval(c), float), self.sample.copy(), gamma
+        return u, full, self.sample.copy(), gamma
 
 
 @dataclass

@@ -39,6 +39,7 @@ from ..result import Result
 from ..scenario import Scenario
 from ..sim import (
     PinchDiagram,
+    StopRequest,
     _Monitor,
     _signals_interrupt,
     advance_to,
@@ -116,6 +117,8 @@ def build_hand(s: Scenario, damping: str = "controller", period: float = 1e-3
 
 class StandIn:
     """The hand: build it, then :meth:`run` it on an open DrakeLcm."""
+
+    plant_kind = "diagram"  # hardware.json's "plant": the scenario's Drake diagram
 
     def __init__(self, scenario: Scenario, timing: Timing, progress: bool = False,
                  damping: str | None = None):
@@ -201,8 +204,7 @@ class StandIn:
         s, T = self.s, self.timing.period
         n = int(round(s.simulation.duration / T))
         lcm.Subscribe(COMMAND_CHANNEL, self._on_command)
-        self.simulator.Initialize()
-        self._warm_up()
+        self._start()
         stats = {"mode": self.timing.mode, "period_s": T, "periods": 0, "watchdog": None}
         wall0 = time.perf_counter()
         code = 0
@@ -221,11 +223,11 @@ class StandIn:
                 code = e.code
                 self.apply(np.zeros(NUM_JOINTS))
                 m = self.monitor
-                m.status, m.status_time = "interrupted", self.context.get_time()
+                m.status, m.status_time = "interrupted", self._now()
                 m.message = str(e)
         m = self.monitor
         if m.stop.signum is not None and m.status == "ok":
-            m.status, m.status_time = "interrupted", self.context.get_time()
+            m.status, m.status_time = "interrupted", self._now()
             m.message = f"interrupted by a signal at t = {m.status_time:.4f} s"
         if self.tripped_at is not None:
             code = code or EXIT_RUN_FAILED
@@ -234,14 +236,25 @@ class StandIn:
                 m.message = stats["watchdog"]
         if m.status != "ok":
             code = code or EXIT_RUN_FAILED
-        result = result_from_logs(self.pd, self.context, s, self.init, status=m.status,
-                                  status_time=m.status_time, status_message=m.message,
-                                  wall_time_s=time.perf_counter() - wall0)
-        if self.damping:  # the hand's own damping: what it applied is command - k_v q̇
-            result.torque = result.torque - self.damping * result.finger_state[:, NUM_JOINTS:]
-        stats["sim_time_s"] = float(self.context.get_time())
+        result = self._result(status=m.status, status_time=m.status_time,
+                              status_message=m.message, wall_time_s=time.perf_counter() - wall0)
+        stats["plant"] = self.plant_kind
+        stats["sim_time_s"] = float(self._now())
         stats["wall_s"] = float(time.perf_counter() - wall0)
         return HandRun(result, stats, code)
+
+    def _now(self) -> float:
+        return self.context.get_time()
+
+    def _start(self) -> None:
+        self.simulator.Initialize()
+        self._warm_up()
+
+    def _result(self, **fields) -> Result:
+        result = result_from_logs(self.pd, self.context, self.s, self.init, **fields)
+        if self.damping:  # the hand's own damping: what it applied is command - k_v q̇
+            result.torque = result.torque - self.damping * result.finger_state[:, NUM_JOINTS:]
+        return result
 
     def _warm_up(self) -> None:
         """Evaluates the plant's outputs and derivatives once before the loop (compiled
@@ -254,7 +267,7 @@ class StandIn:
 
     def _trip(self, lcm, stats: dict) -> None:
         """The watchdog: zero torque, latched, announced in one more status."""
-        t = self.context.get_time()
+        t = self._now()
         self.tripped_at = t
         self.apply(np.zeros(NUM_JOINTS))
         self.publish(lcm, t)
@@ -357,10 +370,77 @@ class StandIn:
             "jitter_ms": percentiles(np.abs(np.asarray(intervals) - T), 1e3)})
 
 
+class KernelStandIn(StandIn):
+    """The hand on the rolling model's compiled kernels (hardware.kernel_plant): a period's
+    cost is fixed and ~20x below the diagram's, so the hand keeps a 1 kHz real-time period."""
+
+    plant_kind = "kernels"
+
+    def __init__(self, scenario: Scenario, timing: Timing, progress: bool = False,
+                 damping: str | None = None):
+        from .kernel_plant import KernelPlant
+
+        self.s, self.timing = scenario, timing.check()
+        damping = check_damping(scenario, damping)
+        self.damping = self.s.controller.k_v if damping == "hand" else 0.0
+        self.plant = KernelPlant(scenario, timing.period, self.damping)
+        self.init = self.plant.init
+        self.monitor = _Status()
+        self.inbox: list[tuple[float, bytes]] = []
+        self._status = b""
+        self.u = np.zeros(NUM_JOINTS)
+        self.tripped_at: float | None = None
+
+    def state(self) -> np.ndarray:
+        return self.plant.state()
+
+    def apply(self, u: np.ndarray) -> None:
+        self.u = np.array(u, float)
+        self.plant.apply(self.u)
+
+    def advance(self, t: float) -> bool:
+        why = self.plant.advance_to(t)
+        m = self.monitor
+        if why is not None and m.status == "ok":
+            m.status = "grasp_lost" if "lost contact" in why else "diverged"
+            m.status_time = self.plant.gap_since if m.status == "grasp_lost" else self._now()
+            m.message = why
+        return m.status == "ok" and m.stop.signum is None
+
+    def sampled(self) -> np.ndarray:
+        return self.plant.boundary_state.copy()
+
+    def _now(self) -> float:
+        return self.plant.time
+
+    def _start(self) -> None:
+        self.plant.warm_up()
+
+    def _result(self, **fields) -> Result:
+        t, rows = self.plant.logs()
+        return Result(scenario=self.s, t=t, **rows,
+                      initial_forces=[float(f) for f in self.init.forces], **fields)
+
+
+class _Status:
+    """The run's status and signal flag where no Drake monitor runs (KernelStandIn)."""
+
+    def __init__(self):
+        self.status, self.status_time, self.message = "ok", None, ""
+        self.stop = StopRequest()
+
+
+def hand_class(s: Scenario) -> type[StandIn]:
+    """KernelStandIn where the scenario's backend runs on compiled kernels outside Drake
+    (Backend.compiled_kernels: the rolling model under integration_scheme lsoda), else the
+    diagram's StandIn."""
+    return KernelStandIn if make_backend(s).compiled_kernels() else StandIn
+
+
 def run_hand(s: Scenario, url: str, timing: Timing, progress: bool = False,
              damping: str | None = None) -> HandRun:
     """Builds the hand for `s` and runs it on LCM at `url` (checked first)."""
     from .interface import open_lcm
 
     lcm = open_lcm(url) if isinstance(url, str) else url  # or an open DrakeLcm
-    return StandIn(s, timing, progress, damping).run(lcm)
+    return hand_class(s)(s, timing, progress, damping).run(lcm)
