@@ -36,6 +36,14 @@ class FingerKinematics:
         )
         return p, float(theta[-1] - np.pi / 2)
 
+    def tips(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`tip` of each row of Q (N, 3): (p_t (N, 2), φ (N,))."""
+        theta = np.pi / 2 + np.cumsum(np.atleast_2d(Q), axis=1)
+        L = np.asarray(self.lengths, float)
+        p = np.asarray(self.base, dtype=float) + np.stack(
+            [np.cos(theta) @ L, np.sin(theta) @ L], axis=1)
+        return p, theta[:, -1] - np.pi / 2
+
     def joint_positions(self, q: np.ndarray) -> np.ndarray:
         """Returns the (4, 2) positions of joints 1..3 and the tip centre."""
         theta = np.pi / 2 + np.cumsum(q)

@@ -90,9 +90,8 @@ def series(result: Result) -> Series:
     N = len(result.t)
     p_t = np.zeros((N, 2, 2))
     phi = np.zeros((N, 2))
-    for k in range(N):
-        for i in range(2):
-            p_t[k, i], phi[k, i] = fingers[i].tip(X[k, 3 * i: 3 * i + 3])
+    for i in range(2):
+        p_t[:, i], phi[:, i] = fingers[i].tips(X[:, 3 * i: 3 * i + 3])
     C = result.contacts.reshape(N, 2, CONTACT_SIZE)
     f, lam = C[:, :, 0], C[:, :, 1]
     c, n, dx = C[:, :, 2:4].copy(), C[:, :, 4:6].copy(), C[:, :, 6].copy()

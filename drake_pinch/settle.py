@@ -114,12 +114,15 @@ def rest_speed(t, q, qdot, window: float) -> np.ndarray:
 
 def _slopes(t: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Least-squares line of each column of y (N, k) over t (N,): (slope, value at t[-1])."""
-    tc = t - t.mean()
-    den = float(np.sum(tc * tc))
+    n = t.shape[0]
+    tm = t.sum() / n  # (sums, not .mean(): this runs at every settle check of a holding run)
+    tc = t - tm
+    den = float(tc @ tc)
     if den <= 0:
         return np.zeros(y.shape[1]), y[-1]
-    b = tc @ (y - y.mean(axis=0)) / den
-    return b, y.mean(axis=0) + b * (t[-1] - t.mean())
+    ym = y.sum(axis=0) / n
+    b = tc @ (y - ym) / den
+    return b, ym + b * (t[-1] - tm)
 
 
 def gamma_change(scenario, t: float) -> float:
