@@ -1,6 +1,6 @@
 """Progress bars on stderr, through tqdm: the one progress bar of the project (a run's simulated
 seconds in sim.py; the cases of reproduce and the runs of a sweep, with their failures, by
-run_tasks in sweep.py).
+drake_pinch.sweep.runner.run_tasks).
 
 On a terminal, tqdm's bar redraws one line in place. Anywhere else (a log file, a pipe, CI),
 carriage returns would pile the updates into one long line, so the bar writes a plain line

@@ -82,18 +82,16 @@ def scenario_for(case: Case):
     return validate(s)
 
 
-def _task(case: Case, out: Path, html: bool) -> dict:
-    """The sweep runner's task for a case: its scenario as YAML, its Result kept in
-    OUT/cases/<case>/ (with a Meshcat recording when `html`)."""
-    from .sweep import input_hash, scenario_yaml
+def _task(case: Case, out: Path, html: bool):
+    """The runner's task for a case: its scenario, its Result kept in OUT/cases/<case>/ (with
+    a Meshcat recording when `html`)."""
+    from .sweep import Task
 
-    text = scenario_yaml(scenario_for(case))
-    return {"index": case.name, "hash": input_hash(text), "seed": "", "yaml": text,
-            "keep": str(out / "cases" / case.name), "html": html}
+    return Task.of(scenario_for(case), case.name, keep=str(case_folder(out, case)), html=html)
 
 
 def run_cases(todo: list[Case], out: Path, jobs: int, html: bool = False) -> dict[str, str]:
-    """Runs the cases on the sweep runner's local pool (spawn-safe, `jobs` processes) with its
+    """Runs the cases on the runner's local pool (spawn-safe, `jobs` processes) with its
     progress bar; returns {case name: status} ("error: ..." for a case that raised)."""
     from .progress import Progress
     from .sweep import run_tasks

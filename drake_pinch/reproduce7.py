@@ -119,21 +119,18 @@ def case_scenario(obj: str, gamma_from: float, gamma_to: float | None = None,
 
 
 def run_cases(scenarios, jobs: int = 1, out=None) -> list:
-    """Simulates each scenario on the sweep runner's local pool (spawn-safe, `jobs` processes,
-    each building its own diagram), keeps each Result under OUT/cases/<name>/ and returns the
+    """Simulates each scenario on the runner's local pool (spawn-safe, `jobs` processes, each
+    building its own diagram), keeps each Result under OUT/cases/<name>/ and returns the
     Results loaded from there (a temporary folder when `out` is None)."""
     import tempfile
     from pathlib import Path
 
-    from .sweep import Progress, input_hash, run_tasks, scenario_yaml
+    from .progress import Progress
+    from .sweep import Task, run_tasks
 
     with tempfile.TemporaryDirectory(prefix="drake_pinch_s7_") as tmp:
         root = Path(out if out is not None else tmp) / "cases"
-        tasks = []
-        for s in scenarios:
-            text = scenario_yaml(s)
-            tasks.append({"index": s.name, "hash": input_hash(text), "seed": "", "yaml": text,
-                          "keep": str(root / s.name), "html": False})
+        tasks = [Task.of(s, s.name, keep=str(root / s.name)) for s in scenarios]
         progress = Progress(len(tasks), unit="case")
         try:
             rows = run_tasks(tasks, "local", max(1, jobs), progress=progress)

@@ -259,7 +259,8 @@ def test_roa_rolling_counts_and_its_corners_expand():
     import yaml
 
     from drake_pinch.scenario import parse_scenario
-    from drake_pinch.sweep import _axis_count, load_spec
+    from drake_pinch.sweep import load_spec
+    from drake_pinch.sweep.spec import _axis_count
 
     text = resources.files("drake_pinch.studies").joinpath("roa_rolling.yaml").read_text()
     raw = yaml.safe_load(text)

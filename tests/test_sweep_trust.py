@@ -21,6 +21,7 @@ import pytest
 from conftest import alive
 
 import drake_pinch.sweep as sweep_module
+import drake_pinch.sweep.table as table_module
 from drake_pinch.cli import main
 from drake_pinch.sweep import (
     MAX_SWEEP_RUNS,
@@ -235,7 +236,7 @@ def test_a_row_that_cannot_be_written_is_taken_back(tmp_path, monkeypatch):
 
     def half_then_full(fd, data):
         if os.readlink(f"/proc/self/fd/{fd}") == str(path):
-            monkeypatch.setattr(sweep_module.os, "write", failing)
+            monkeypatch.setattr(table_module.os, "write", failing)
             return real_write(fd, data[: len(data) // 2])
         return real_write(fd, data)
 
@@ -244,12 +245,12 @@ def test_a_row_that_cannot_be_written_is_taken_back(tmp_path, monkeypatch):
             raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
         return real_write(fd, data)
 
-    monkeypatch.setattr(sweep_module.os, "write", half_then_full)
+    monkeypatch.setattr(table_module.os, "write", half_then_full)
     with pytest.raises(RunLost, match=r"could not write a row to .*: No space left on device; "
                                       r"the 1 rows before it are whole"):
         table.append({"hash": "b" * 64, "status": "ok"})
     assert path.read_bytes() == before
-    monkeypatch.setattr(sweep_module.os, "write", real_write)
+    monkeypatch.setattr(table_module.os, "write", real_write)
     again = Table(path, list(METRICS), resume=True)
     assert again.done == {"a" * 64}
 
