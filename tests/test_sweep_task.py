@@ -23,7 +23,7 @@ def test_every_preset_is_written_as_drake_writes_it(name):
 
 @pytest.mark.parametrize("text", [
     "é γ_s", "tab\there", "two\nlines", "'quoted'", '"double"', "yes", "null", "1e3", "~",
-    "#comment", "- dash", "a: b", " lead", "trail ", "", "x" * 200, "word " * 40, "\x07bell",
+    "#comment", "- dash", "a: b", " leading", "trailing ", "", "x" * 200, "word " * 40, "\x07bell",
 ])
 def test_strings_are_quoted_escaped_and_folded_as_drake_does(text):
     """Every string field goes through the same representer; libyaml's emitter picks the
