@@ -33,6 +33,20 @@ def test_strings_are_quoted_escaped_and_folded_as_drake_does(text):
     assert scenario_yaml(s) == yaml_dump_typed(s)
 
 
+def test_each_scenario_is_its_own_text_whatever_was_written_before():
+    """Sections already written are reused by their data: a value written differently (-0.0
+    and 0.0, a float one digit off, a list one item longer) is written anew."""
+    s = load_scenario("paper-parallel")
+    for gamma in (0.0, -0.0, 0.0, 1e-300, 5e-324, float("inf"), float("nan"), 0.1, 0.1 + 1e-17,
+                  0.30000000000000004):
+        s.controller.gamma.gamma_deg = gamma
+        assert scenario_yaml(s) == yaml_dump_typed(s), gamma
+    s.object.vertices = [[0.01, 0.0], [0.0, 0.01], [-0.01, 0.0]]
+    assert scenario_yaml(s) == yaml_dump_typed(s)
+    s.object.vertices.append([0.0, -0.01])
+    assert scenario_yaml(s) == yaml_dump_typed(s)
+
+
 def test_the_expanded_runs_of_the_rolling_study_are_drake_texts():
     """The region-of-attraction study on the rolling model, each numeric axis cut to its two
     ends: all six objects (three random polygons), every run's text as Drake writes it."""

@@ -42,6 +42,7 @@ def main() -> None:
             order = list(dumpers) if k % 2 == 0 else list(dumpers)[::-1]
             for name in order:
                 task_module.scenario_yaml = dumpers[name]  # what Task.of writes with
+                task_module._SECTIONS.clear()  # each expansion starts as a sweep's does
                 t0 = time.perf_counter()
                 spec = load_spec(source, text)
                 per_run[name].append((time.perf_counter() - t0) / len(spec.runs))

@@ -59,8 +59,9 @@ def scenario_yaml(s) -> str:
 
     Drake's function turns the dataclasses into plain data and emits it with PyYAML's
     pure-Python emitter, most of the cost of expanding a SPEC. Here the same plain data (Drake's
-    own conversion) goes through PyYAML's C emitter (``yaml.CSafeDumper``) with Drake's layout:
-    a mapping on one line only when it is empty, keys in field order. PyYAML's emitter is a
+    own conversion) goes through PyYAML's C emitter (``yaml.CSafeDumper``) with Drake's layout
+    (a mapping on one line only when it is empty, keys in field order), one top-level section
+    at a time, each section's text kept for the next scenario (_SECTIONS). PyYAML's emitter is a
     port of libyaml's and writes the same bytes (tests/test_sweep_task.py compares the two on
     every preset, hostile strings and the rolling study's runs). What this path does not cover
     goes through Drake's function: a PyYAML without libyaml, a pydrake without the
@@ -71,13 +72,37 @@ def scenario_yaml(s) -> str:
     to_plain = getattr(drake_yaml, "_yaml_dump_typed_item", None)
     if _FastDumper is None or to_plain is None:
         return drake_yaml.yaml_dump_typed(s)
-    import yaml
-
     root = to_plain(obj=s, schema=type(s))
+    if not isinstance(root, dict) or not root:  # Drake's: '{}' or its own error
+        return drake_yaml.yaml_dump_typed(s)
     try:
-        return yaml.dump(root, Dumper=_FastDumper, default_flow_style=None, sort_keys=False)
+        return "".join(_section_text(key, value) for key, value in root.items())
     except _NotCovered:
         return drake_yaml.yaml_dump_typed(s)
+
+
+#: The text of each top-level section by its plain data. A document whose root is a block
+#: mapping is its sections' texts one after the other, and a section's text depends on its
+#: data only (Drake's plain data has no shared list or mapping, so no anchors): the runs of a
+#: SPEC share most sections with their base, and each run emits only what its axes changed.
+#: The key is the data's repr, which tells apart every plain value that is written differently
+#: (int from float from bool, 0.0 from -0.0, each float by its shortest round-trip digits).
+_SECTIONS: dict[tuple[str, str], str] = {}
+_SECTIONS_MAX = 4096
+
+
+def _section_text(key: str, value) -> str:
+    memo = (key, repr(value))
+    text = _SECTIONS.get(memo)
+    if text is None:
+        import yaml
+
+        text = yaml.dump({key: value}, Dumper=_FastDumper, default_flow_style=None,
+                         sort_keys=False)
+        if len(_SECTIONS) >= _SECTIONS_MAX:
+            _SECTIONS.clear()
+        _SECTIONS[memo] = text
+    return text
 
 
 class _NotCovered(Exception):
