@@ -284,8 +284,9 @@ def _yaml_load(text: str, where: str):
 
 #: Runs one SPEC may make (the product of its axes' lengths, counted before any axis is
 #: expanded); more is refused unless forced (`drake-pinch sweep --force`). Each run's scenario
-#: is validated and kept as text (~5 kB) before anything runs: 10⁵ runs are ~0.5 GB and a
-#: minute of checks; the largest study shipped (roa) has 416.
+#: is validated and kept as text (~5 kB) before anything runs: 10⁵ runs are ~0.5 GB and up to
+#: a quarter of an hour of checks (docs/results.md); the largest study shipped (roa_rolling) has
+#: 10,368.
 MAX_SWEEP_RUNS = 100_000
 
 
