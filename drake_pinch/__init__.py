@@ -13,9 +13,12 @@ Diagrams and runs (drake_pinch.sim):
     build_diagram(s, meshcat=None, gamma_source=None, fd_source=None, log=True, extend=None)
         -> PinchDiagram (.diagram, .ports, .controller, .loggers, .backend)
     make_simulator(pd, s) -> (Simulator, root context, InitialState), in the initial state
-    simulate(s, meshcat=None, html=None) -> Result (time series, status, summary)
+    simulate(s, meshcat=None, html=None, extend=None, gamma_source=None, fd_source=None,
+             observer=None) -> Result (time series, status, summary): build_diagram's
+        extensions with every check, status, progress and html kept; observer: e.g.
+        Settler.for_run(s), the stop once settled
     result_from_logs(pd, root_context, s) -> Result of what the loggers hold
-    Result, PinchController
+    Result, PinchController, Settler (drake_pinch.metrics)
 
 Plants (drake_pinch.backends): backend_names(), make_backend(s), register_backend(name,
 "module:Class"), Backend (the base class of a plant), PlantPorts (the ports a plant exports).
@@ -44,6 +47,8 @@ _API = {
     "PinchDiagram": "sim",
     "Result": "result",
     "PinchController": "controller",
+    "Settler": "metrics",
+    "RunObserver": "sim",
     "backend_names": "backends",
     "make_backend": "backends",
     "register_backend": "backends",

@@ -241,7 +241,7 @@ def cmd_run(args) -> int:
     print(f"drake-pinch: {printable(s.name)} ({s.object.shape}, {s.simulation.backend}), "
           f"{s.simulation.duration:g} s simulated", file=sys.stderr)
     try:
-        result = simulate(s, html=args.html)
+        result = simulate(s, html=args.html, observer=metrics.Settler.for_run(s))
     except ScenarioError as e:
         return _fail(str(e))
     try:

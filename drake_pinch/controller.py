@@ -21,7 +21,8 @@ class PinchController(LeafSystem):
     Input ports:
         finger_state: [q1 (3), q2 (3), q̇1 (3), q̇2 (3)], rad and rad/s.
         gamma_s: γ_s, rad.
-        f_d: desired grasping force, N (optional; the `f_d` parameter when unconnected).
+        f_d: desired grasping force, N (required: connect a source, e.g. a
+            ConstantVectorSource).
 
     Output ports:
         torque: the full eq. (11), six joint torques [u1; u2], N m.
@@ -30,11 +31,10 @@ class PinchController(LeafSystem):
     """
 
     def __init__(self, fingers: tuple[FingerKinematics, FingerKinematics], tip_radius: float,
-                 f_d: float, k_v: float):
+                 k_v: float):
         super().__init__()
         self.fingers = fingers
         self.r = float(tip_radius)
-        self.f_d = float(f_d)
         self.k_v = float(k_v)
         self._bases = tuple(tuple(float(v) for v in f.base) for f in fingers)
         self._lengths = tuple(float(v) for v in fingers[0].lengths)
@@ -48,15 +48,15 @@ class PinchController(LeafSystem):
         self.DeclareVectorOutputPort("torque", 6, self._calc_torque)
         self.DeclareVectorOutputPort("torque_without_damping", 6, self._calc_spring)
 
-    def torques(self, x, gamma_s: float, f_d: float | None = None) -> np.ndarray:
+    def torques(self, x, gamma_s: float, f_d: float) -> np.ndarray:
         """Eq. (11) without the damping term, for the state x = [q1, q2, q̇1, q̇2]."""
         out = np.zeros(6)
-        controller_torques(np.asarray(x, dtype=float), float(gamma_s),
-                           self.f_d if f_d is None else float(f_d), self._params, 0.0, out)
+        controller_torques(np.asarray(x, dtype=float), float(gamma_s), float(f_d),
+                           self._params, 0.0, out)
         return out
 
     def _calc(self, context, output: BasicVector, k_v: float):
-        fd = self._fd.Eval(context)[0] if self._fd.HasValue(context) else self.f_d
+        fd = self._fd.Eval(context)[0]
         gamma = self._gamma.Eval(context)[0]
         if not (abs(gamma) < math.pi and fd > 0):  # a source wired from Python, checked
             _input_out_of_range(gamma, fd, context.get_time())  # at its first sample

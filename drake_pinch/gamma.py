@@ -50,15 +50,49 @@ def gamma_at(g: Gamma, t: float) -> float:
     return float(gamma_kernel(float(t), gamma_params(g)))
 
 
-def gamma_trajectory(g: Gamma, duration: float) -> PiecewisePolynomial:
-    """γ_s(t) in rad on [0, duration + 1].
+def gamma_trajectory(g: Gamma, duration: float, ahead: float = 0.0) -> PiecewisePolynomial:
+    """γ_s(t) in rad on [0, duration + 1 + ahead].
 
     constant: a zero-order hold of gamma_deg. transition: γ_a before t0, then
     γ_b + (γ_a - γ_b) e^{-c (t - t0)}, as a cubic Hermite spline through exact values and slopes
     at 1 ms knots over the first 20/c seconds of the decay (interpolation error ~1e-10 rad),
     coarser after; the step in slope at t0 is kept (a knot sits on t0).
+
+    ahead: a further piece past duration + 1, never reached by the run, that lets the
+    source's future be read (backends.Sources.gamma_ahead: the settle rule's look-ahead over
+    simulation.settle.horizon); knots every 10 ms (and on t0), within ~1e-6 rad of the schedule.
+    The pieces up to duration + 1 do not depend on it.
     """
-    end = duration + 1.0
+    trajectory = _trajectory(g, duration + 1.0)
+    if ahead > 0:
+        trajectory.ConcatenateInTime(_ahead(g, duration + 1.0, duration + 1.0 + ahead))
+    return trajectory
+
+
+def _ahead(g: Gamma, start: float, end: float) -> PiecewisePolynomial:
+    """The schedule on [start, end]: γ_a (a hold) up to t0, then a cubic Hermite spline
+    through exact values and slopes at 10 ms knots from max(start, t0) (a hold for a
+    constant)."""
+    a = np.radians(g.gamma_deg if g.kind == "constant" else g.from_deg)
+    if g.kind == "constant" or end <= g.t0:
+        return PiecewisePolynomial.ZeroOrderHold([start, end], np.array([[a, a]]))
+    b, c, t0 = np.radians(g.to_deg), g.rate, g.t0
+    first = max(start, t0)
+    t = np.unique(np.concatenate([first + 1e-2 * np.arange(int((end - first) / 1e-2) + 1),
+                                  [end]]))
+    t = t[t <= end]
+    decay = np.exp(-c * (t - t0))
+    post = PiecewisePolynomial.CubicHermite(t, (b + (a - b) * decay)[None, :],
+                                            (-c * (a - b) * decay)[None, :])
+    if first == start:
+        return post
+    pre = PiecewisePolynomial.FirstOrderHold([start, t0], np.array([[a, a]]))
+    pre.ConcatenateInTime(post)
+    return pre
+
+
+def _trajectory(g: Gamma, end: float) -> PiecewisePolynomial:
+    """gamma_trajectory's pieces on [0, end]."""
     if g.kind == "constant":
         v = np.radians(g.gamma_deg)
         return PiecewisePolynomial.ZeroOrderHold([0.0, end], np.array([[v, v]]))

@@ -14,8 +14,8 @@ Ports:
         E_tips]: the kinetic energy K (J, fingers and object), Δẋ_i (m/s, 0 for a tip that does
         not touch), the rolling-constraint residual max_i |A_iᵀẋ| (m/s) and the energy the
         tips' damping has dissipated, E_tips = ∫ ξ Σ Δẋ_i² dt (J, a state of the plant).
-    Input  "gamma_s" (1), "f_d" (1): the controller's set-points (optional: the scenario's
-        controller.gamma and f_d when unconnected). Connect the controller's sources.
+    Input  "gamma_s" (1), "f_d" (1): the controller's set-points: connect the controller's
+        sources (required: the monitor reads no set-point from the scenario).
     Output "energy" (ENERGY_SIZE), ENERGY_FIELDS:
         [V, W, ∫W dt, residual, V + ∫W dt, kinetic, f_d |p_t1 - p_t2|, f_d r z, b_1 + b_2]
         V of eq. (32) (J), W of eq. (33) (W), ∫₀ᵗ W dt = ∫ k_v |q̇|² dt + E_tips (J), the
@@ -35,7 +35,6 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from .backends import CONTACT_FIELDS, CONTACT_SIZE
 from .chain import njit, tip_kinematics
-from .gamma import gamma_at
 from .initial import finger_models
 from .scenario import Scenario
 
@@ -51,8 +50,8 @@ class LyapunovMonitor(LeafSystem):
     """V, W and ∫W dt of eq. (32)-(33) for a two-finger plant (module docstring).
 
     Args:
-        scenario: k_v and f_d (controller), r, k and ξ (tips) and the fingers' kinematics are
-            read from it; γ_s and f_d come from the input ports when connected.
+        scenario: k_v (controller), r, k and ξ (tips) and the fingers' kinematics are read from
+            it; γ_s and f_d come from the input ports.
     """
 
     def __init__(self, scenario: Scenario):
@@ -63,7 +62,6 @@ class LyapunovMonitor(LeafSystem):
         self.k = float(s.tips.stiffness)
         self.xi = float(s.tips.damping)
         self.k_v = float(s.controller.k_v)
-        self.f_d = float(s.controller.f_d)
         self.fingers = finger_models(s)
         self._bases = tuple(tuple(float(v) for v in f.base) for f in self.fingers)
         self._lengths = tuple(float(v) for v in self.fingers[0].lengths)
@@ -83,12 +81,10 @@ class LyapunovMonitor(LeafSystem):
             0, damping_power(self._finger.Eval(context), self.k_v))
 
     def gamma_s(self, context) -> float:
-        if self._gamma.HasValue(context):
-            return float(self._gamma.Eval(context)[0])
-        return gamma_at(self.scenario.controller.gamma, context.get_time())
+        return float(self._gamma.Eval(context)[0])
 
     def f_d_of(self, context) -> float:
-        return float(self._fd.Eval(context)[0]) if self._fd.HasValue(context) else self.f_d
+        return float(self._fd.Eval(context)[0])
 
     def energy(self, finger_state, contacts, terms, damping_integral: float, gamma_s: float,
                f_d: float) -> np.ndarray:

@@ -8,7 +8,8 @@ The summary is computed here from a Result's time series, never stored in the Re
     summary = metrics.load_summary(folder)     # summary.json (recomputed if it is missing)
 
 Whether a run has settled is drake_pinch.settle's rule (settling_time, the summary's verdict
-and the report's last line use it); Settler applies it during a run (simulation.settle).
+and the report's last line use it); Settler applies it during a run (simulation.settle,
+where the caller passes it to sim.simulate as its observer).
 
 Angle conventions (the paper's, Fig. 1): n_i is the inward object normal at contact i and
 R_ci = [n_i t_i]; φ0 is half the angle between the tangent lines, from eq. (3):
@@ -33,7 +34,6 @@ from .settle import (
     SETTLED,
     angle_limit_rad,
     drift,
-    gamma_change,
     judge,
     pose_of,
     rest_name,
@@ -84,7 +84,7 @@ class Series:
 def series(result: Result) -> Series:
     s = result.scenario
     r = s.tips.radius
-    fd = s.controller.f_d
+    fd = np.asarray(result.f_d, float)[:, None]  # the logged f_d (N, 1)
     fingers = finger_models(s)
     X = result.finger_state
     N = len(result.t)
@@ -124,7 +124,7 @@ def series(result: Result) -> Series:
     d_f = f - sign * fd * un
     d_lam = lam - sign * fd * ut
     d_N = sign * fd * ((r - dx) * ut - r * np.sin(phi_ctrl)[:, None])
-    S_N = fd * _cross(cc, u)
+    S_N = fd[:, 0] * _cross(cc, u)
     with np.errstate(invalid="ignore", divide="ignore"):
         force_angle = np.where(gone, np.nan, np.arctan2(lam, f))
     return Series(result.t, p_t, phi, f, lam, c, n, dx, u, phi0, alpha, phi_f, beta, rel,
@@ -134,7 +134,11 @@ def series(result: Result) -> Series:
 
 def tolerances(result: Result) -> dict:
     """The equilibrium report's tolerances: those of the result's backend (drake_pinch.backends)."""
-    return backend_class(result.backend).tolerances
+    return _tolerances_of(result.scenario)
+
+
+def _tolerances_of(scenario) -> dict:
+    return backend_class(scenario.simulation.backend).tolerances
 
 
 @dataclass(frozen=True)
@@ -161,7 +165,7 @@ def relations(result: Result, ser: Series | None = None) -> list[Relation]:
     ser = ser or series(result)
     s = result.scenario
     tol = tolerances(result)
-    f_d = s.controller.f_d
+    f_d = np.asarray(result.f_d, float)  # the logged f_d, as the controller's port gave it
     flat = s.object.shape == "parallel"
     ang_tol = tol["angle_deg"] if flat else tol["angle_deg_other"]
     par_tol = tol["parallel_deg"] if flat else tol["parallel_deg_other"]
@@ -228,8 +232,7 @@ def settle_verdict(result: Result, ser: Series | None = None,
     v = judge(t[window], np.stack([r.residual[window] for r in rels], axis=1),
               [r.tolerance for r in rels], [r.name for r in rels],
               pose_of(result.finger_state[window], result.object_state[window]),
-              cfg.hold, cfg.horizon, angle_limit_rad(tolerances(result)),
-              gamma_change(result.scenario, float(t[-1])))
+              cfg.hold, cfg.horizon, angle_limit_rad(tolerances(result)), result.gamma_ahead)
     if t[-1] - t_s < cfg.hold * (1 - 1e-9):
         why = (f"every relation within tolerance only since t = {t_s:.3f} s, less than the "
                f"{cfg.hold:g} s hold window")
@@ -241,15 +244,22 @@ def settle_verdict(result: Result, ser: Series | None = None,
 
 
 class Settler:
-    """The optional stop: `update(t, root_context)` is True once the run has settled (judge over
-    the last hold window of samples taken every `period`). Built by ``for_run`` (None when
-    the scenario's simulation.settle is off)."""
+    """The optional stop once settled, a run observer (sim.simulate's `observer`): at the
+    times it asks for (``due``: every simulation.settle.period) the run offers it its samples
+    (``offer``, a Result of those samples alone), and it answers at which one the run has
+    settled (judge over the last hold window). Built by ``for_run`` (None when the scenario's
+    simulation.settle is off):
 
-    def __init__(self, pd, scenario):
+        dp.simulate(s, observer=Settler.for_run(s))
+
+    It reads what the run logs (γ_s, f_d, the look-ahead of γ_s: Result.gamma_ahead), so a run
+    with its own γ_s or f_d sources settles by them."""
+
+    def __init__(self, scenario):
         cfg = scenario.simulation.settle
-        self.pd, self.s = pd, scenario
+        self.s = scenario
         self.hold, self.horizon, self.period = cfg.hold, cfg.horizon, cfg.period
-        self.limit = angle_limit_rad(backend_class(scenario.simulation.backend).tolerances)
+        self.limit = angle_limit_rad(_tolerances_of(scenario))
         self.next_t = 0.0
         self.t: list[float] = []
         self.R: list[np.ndarray] = []
@@ -261,39 +271,8 @@ class Settler:
         self._rest: list[tuple[float, np.ndarray, np.ndarray]] = []  # (t, q, qdot) of the window
 
     @classmethod
-    def for_run(cls, pd, scenario):
-        return cls(pd, scenario) if scenario.simulation.settle.enabled else None
-
-    def _sample(self, root_context):
-        """The current sample as a one-sample Result (the relations' own input)."""
-        def read(port):
-            return np.array(port.Eval(port.get_system().GetMyContextFromRoot(root_context)),
-                            float)[None, :]
-
-        h = self.pd.ports
-        x, xo = read(h.finger_state), read(h.object_state)
-        return Result(self.s, t=np.array([root_context.get_time()]), finger_state=x,
-                      object_state=xo, torque=np.zeros((1, 6)),
-                      gamma=read(self.pd.gamma_port)[:, 0], contacts=read(h.contacts))
-
-    def update(self, t: float, root_context) -> bool:
-        """One check at time t, on the sample the diagram's ports give in root_context."""
-        if t + 1e-12 < self.next_t:
-            return False
-        self.next_t = t + self.period
-        sample = self._sample(root_context)
-        rels = relations(sample)
-        r = np.array([rel.residual[0] for rel in rels])
-        if self.rest_window > 0:  # the rest statistic over the samples of its window
-            x = sample.finger_state[0]
-            self._rest.append((t, x[:6], x[6:12]))
-            while len(self._rest) > 2 and t - self._rest[1][0] >= self.rest_window:
-                del self._rest[0]
-            k = next(i for i, rel in enumerate(rels) if rel.name.startswith(REST_PREFIX))
-            tt, qq, vv = (np.array(c) for c in zip(*self._rest))
-            r[k] = rest_speed(tt, qq, vv, self.rest_window)[-1]
-        self._names(rels)
-        return self._add(t, r, pose_of(sample.finger_state, sample.object_state)[0])
+    def for_run(cls, scenario):
+        return cls(scenario) if scenario.simulation.settle.enabled else None
 
     def due(self, t: float) -> bool:
         """Whether a check at time t would take a sample (and then counts it as taken)."""
@@ -302,16 +281,29 @@ class Settler:
         self.next_t = t + self.period
         return True
 
-    def offer(self, samples: Result) -> int:
-        """The checks at the samples of a Result whose times were all `due` (the run's own
-        samples, where it has no diagram), their relations computed at once: the index of
-        the sample at which the run has settled, or -1."""
+    def offer(self, samples: Result, gamma_ahead=None) -> int:
+        """The checks at the samples of a Result whose times were all `due` (one sample at a
+        time from the diagram, a batch from a harness), their relations computed at once: the
+        index of the sample at which the run has settled, or -1. gamma_ahead: the look-ahead
+        of γ_s at each sample (N,; default samples.gamma_ahead at every one)."""
+        ahead = np.broadcast_to(samples.gamma_ahead if gamma_ahead is None else gamma_ahead,
+                                len(samples.t))
         rels = relations(samples)
         self._names(rels)
         R = np.stack([rel.residual for rel in rels], axis=1)
+        if self.rest_window > 0:  # the rest statistic over the samples of its window
+            k = next(i for i, rel in enumerate(rels) if rel.name.startswith(REST_PREFIX))
         pose = pose_of(samples.finger_state, samples.object_state)
         for i, t in enumerate(samples.t):
-            if self._add(float(t), R[i], pose[i]):
+            t = float(t)
+            if self.rest_window > 0:
+                x = samples.finger_state[i]
+                self._rest.append((t, x[:6], x[6:12]))
+                while len(self._rest) > 2 and t - self._rest[1][0] >= self.rest_window:
+                    del self._rest[0]
+                tt, qq, vv = (np.array(c) for c in zip(*self._rest))
+                R[i, k] = rest_speed(tt, qq, vv, self.rest_window)[-1]
+            if self._add(t, R[i], pose[i], float(ahead[i])):
                 return i
         return -1
 
@@ -320,7 +312,7 @@ class Settler:
             self.tol = np.array([rel.tolerance for rel in rels])
             self.names = [rel.name for rel in rels]
 
-    def _add(self, t: float, r: np.ndarray, pose: np.ndarray) -> bool:
+    def _add(self, t: float, r: np.ndarray, pose: np.ndarray, gamma_ahead: float) -> bool:
         """The rule at one more sample: residuals r of the relations, the pose (pose_of)."""
         with np.errstate(invalid="ignore"):
             holds = bool(np.all(np.isfinite(r) & (np.abs(r) <= self.tol)))
@@ -335,7 +327,7 @@ class Settler:
         if self.t[-1] - self.t[0] < self.hold * (1 - 1e-9):
             return False
         v = judge(self.t, self.R, self.tol, self.names, self.pose, self.hold, self.horizon,
-                  self.limit, gamma_change(self.s, t))
+                  self.limit, gamma_ahead)
         if v.settled:
             self.settled_at = t
         return v.settled

@@ -15,17 +15,22 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Ellipse, Polygon
 
+from .backends import backend_class
 from .kinematics import finger_models
 from .metrics import Series, series
 from .profiles import profile_for
 from .result import Result
 
-STYLE = {"hydroelastic": "-", "rolling": "--"}
 SHAPES = ("parallel", "trapezoid", "halfdisk", "disk")
 GAMMAS_DEG = (90.0, 45.0, 0.0)  # the grid's columns
 ELLIPSE_SCALE = 0.5  # Fig. 3: mm drawn per N/(N m) of semi-axis (semi-axes are 7-48 N/(N m))
 
 Key = tuple  # (shape, gamma_deg or None, backend)
+
+
+def _style(backend: str) -> str:
+    """The line style of a Section 6 plant in the figures (its Backend.section6)."""
+    return backend_class(backend).section6["style"]
 
 
 def _save(fig: Figure, out: Path, stem: str) -> None:
@@ -127,7 +132,7 @@ def _tplot(ax, by_backend, fn, labels, ylabel, title):
         ys = ys if isinstance(ys, (list, tuple)) else [ys]
         for y, lab in zip(ys, labels):
             suffix = f" ({backend})" if len(by_backend) > 1 else ""
-            ax.plot(t, np.asarray(y)[live], STYLE[backend], lw=1, label=lab + suffix)
+            ax.plot(t, np.asarray(y)[live], _style(backend), lw=1, label=lab + suffix)
     ax.set_xlabel("time [s]")
     ax.set_ylabel(ylabel)
     ax.set_title(title, fontsize=10)
@@ -179,7 +184,7 @@ def alpha_figure(runs) -> Figure:
             if sh != shape or g is None:
                 continue
             live = np.all(ser.f > 0, axis=1)
-            a.plot(ser.t[live], np.degrees(ser.alpha[live]), STYLE[b], lw=1,
+            a.plot(ser.t[live], np.degrees(ser.alpha[live]), _style(b), lw=1,
                    label=f"$\\gamma_s$={g:g}° ({b})")
         lo, hi = a.get_ylim()
         if hi - lo < 0.1:  # α ≡ 0 (two contacts on one circle): show round-off as zero

@@ -20,28 +20,15 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+from .backends import SECTION6_BACKENDS, backend_class
+
 OBJECTS = ("parallel", "trapezoid", "halfdisk", "disk")
 GAMMAS = (0.0, 45.0, 90.0)
 # Every case runs until it has settled (drake_pinch.settle: simulation.settle on, the relations
-# held for 1 s with nothing creeping within 10 s), or up to this cap (simulated seconds).
-# Rolling, on its default harness integration_scheme "lsoda" (SCHEME below; docs/scenarios.md;
-# the settle times below were measured with "fast" and agree with lsoda's to the 10 ms settle
-# check, tests/test_lsoda.py): measured (summary.md's "settling time" / "ended at"), every case
-# settles before the cap: the disk in ~1 s (stops at ~2.4 s), parallel 11-20 s (stops at
-# 21-37 s), half-disk
-# 15-21 s (28-41 s), the transitions (γ_s from 2 s) 23-28 s (42-52 s) and the trapezoid, which
-# converges with τ ≈ 10 s, 43-64 s (70-109 s); 150 s leaves the slowest ~40 % margin (14 of
-# 14 settled; `reproduce --backend both`, 2 workers, quiet 2-core machine: the 28 cases in
-# 91 s, 1 min 59 s with the figures, docs/results.md). The
-# hydroelastic tips settle within ~2 s; on them the disk at γ_s = 0° and 90° keeps rolling
-# along its equilibrium manifold (5.7e-4-1e-3 rad/s at 5 s: never settles), and the half-disk
-# at γ_s = 0° and its transition end 0.42° off eq. (27) (tolerance 0.3°: never reached).
-DURATION = {"hydroelastic": 5.0, "rolling": 150.0}
-#: simulation.simulator.integration_scheme per backend: the rolling cases run on the compiled
-#: kernels under LSODA (scenario.LSODA_SCHEME, the default, stated here so that a changed
-#: default does not change reproduce).
-SCHEME = {"rolling": "lsoda"}
-BACKENDS = tuple(DURATION)  # the planar plants of Section 6 ("both")
+# held for 1 s with nothing creeping within 10 s), or up to its plant's cap (simulated seconds):
+# the plant's Backend.section6 says the cap, the integration scheme and the figures' line style.
+#: The planar plants of Section 6 ("both"), the paper's own model last.
+BACKENDS = SECTION6_BACKENDS
 
 
 @dataclass(frozen=True)
@@ -74,9 +61,10 @@ def scenario_for(case: Case):
         g.kind, g.gamma_deg = "constant", case.gamma_deg
     s.name = case.name
     s.simulation.backend = case.backend
-    s.simulation.duration = DURATION[case.backend]  # the cap
-    if case.backend in SCHEME:
-        s.simulation.simulator.integration_scheme = SCHEME[case.backend]
+    plan = backend_class(case.backend).section6
+    s.simulation.duration = plan["duration"]  # the cap
+    if plan["scheme"] is not None:
+        s.simulation.simulator.integration_scheme = plan["scheme"]
     s.simulation.settle.enabled = True
     s.simulation.progress = False
     return validate(s)

@@ -78,8 +78,17 @@ class Result:
     """Time series on a common clock (log_period) and what happened.
 
     Arrays: t (N,), finger_state (N, 12), object_state (N, 6), torque (N, 6) (the full
-    eq. 11), gamma (N,) rad, contacts (N, 14) (backends.CONTACT_FIELDS per tip), energy (N, k)
-    (rolling backend only; empty otherwise).
+    eq. 11), gamma (N,) rad and f_d (N,) N (the controller's set-points as its source ports gave
+    them: the scenario's schedule and f_d, or a run's own sources), contacts (N, 14)
+    (backends.CONTACT_FIELDS per tip), energy (N, k) (the Lyapunov monitor's, where the plant
+    has one; empty otherwise).
+
+    gamma_ahead: |γ_s(t_end + simulation.settle.horizon) - γ_s(t_end)| (rad) at the last
+    sample t_end, as the run's γ_s source gives it (backends.Sources.gamma_ahead): the settle
+    rule's "the command does not move" (drake_pinch.settle).
+
+    A result.npz saved before f_d and gamma_ahead were logged loads with them taken from its
+    scenario (controller.f_d and the γ_s schedule: the only sources such a run had).
     """
 
     scenario: Scenario
@@ -89,6 +98,8 @@ class Result:
     torque: np.ndarray
     gamma: np.ndarray
     contacts: np.ndarray
+    f_d: np.ndarray
+    gamma_ahead: float = 0.0
     energy: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
     status: str = "ok"
     status_time: float | None = None
@@ -118,13 +129,13 @@ class Result:
         np.savez_compressed(
             buffer, t=self.t, finger_state=self.finger_state,
             object_state=self.object_state, torque=self.torque, gamma=self.gamma,
-            contacts=self.contacts, energy=self.energy,
+            contacts=self.contacts, f_d=self.f_d, energy=self.energy,
             **{f"extra_{k}": v for k, v in self.extras.items()},
             scenario_yaml=np.array(yaml_dump_typed(self.scenario)),
             meta=np.array(json.dumps({
                 "status": self.status, "status_time": self.status_time,
                 "status_message": self.status_message, "wall_time_s": self.wall_time_s,
-                "initial_forces": self.initial_forces})))
+                "initial_forces": self.initial_forces, "gamma_ahead": self.gamma_ahead})))
         data = buffer.getvalue()
         write_atomic(out / RESULT_FILE, data)
         return hashlib.sha256(data).hexdigest()
@@ -152,7 +163,14 @@ class Result:
         except ValueError as e:
             raise ResultFileError(npz, f"its scenario is invalid: {e}") from None
         extras = {k[len("extra_"):]: v for k, v in arrays.items() if k.startswith("extra_")}
-        return Result(scenario=scenario, **{k: arrays[k] for k in _ARRAYS}, **meta,
+        if "f_d" not in arrays:  # saved before f_d was logged: the scenario's constant f_d
+            arrays["f_d"] = np.full(len(arrays["t"]), float(scenario.controller.f_d))
+        if "gamma_ahead" not in meta:  # saved before it was: the scenario's schedule's
+            from .settle import gamma_change
+
+            t_end = float(arrays["t"][-1]) if len(arrays["t"]) else 0.0
+            meta["gamma_ahead"] = gamma_change(scenario, t_end)
+        return Result(scenario=scenario, **{k: arrays[k] for k in (*_ARRAYS, "f_d")}, **meta,
                       extras=extras)
 
 class ResultFileError(ValueError):
@@ -167,6 +185,9 @@ class ResultFileError(ValueError):
 _ARRAYS = {"t": None, "finger_state": 12, "object_state": 6, "torque": 6, "gamma": None,
            "contacts": "any", "energy": "any"}
 _META = ("status", "status_time", "status_message", "wall_time_s", "initial_forces")
+#: Arrays and metadata keys that files saved before they existed lack (Result.load fills them).
+_NEWER_ARRAYS = {"f_d": None}
+_NEWER_META = ("gamma_ahead",)
 
 
 def _first(e: Exception) -> str:
@@ -183,7 +204,9 @@ def _check_loaded(npz: Path, arrays: dict) -> tuple[dict, str]:
         raise ResultFileError(npz, f"lacks the arrays {', '.join(missing)}")
     t = arrays["t"]
     n = len(t) if t.ndim == 1 else -1
-    for name, cols in _ARRAYS.items():
+    for name, cols in (*_ARRAYS.items(), *_NEWER_ARRAYS.items()):
+        if name not in arrays:
+            continue  # a newer array (checked present above for the others)
         a = arrays[name]
         if a.dtype.kind not in "fiu":
             raise ResultFileError(npz, f"array '{name}' is not numeric ({a.dtype})")
@@ -199,9 +222,12 @@ def _check_loaded(npz: Path, arrays: dict) -> tuple[dict, str]:
         meta = json.loads(str(arrays["meta"]))
     except ValueError as e:
         raise ResultFileError(npz, f"'meta' is not valid JSON ({_first(e)})") from None
-    if not isinstance(meta, dict) or set(meta) != set(_META):
+    if not isinstance(meta, dict) or not set(_META) <= set(meta) <= {*_META, *_NEWER_META}:
         raise ResultFileError(npz, f"'meta' must be a JSON object with the keys "
-                              f"{', '.join(_META)}")
+                              f"{', '.join(_META)} (and {', '.join(_NEWER_META)})")
+    ahead = meta.get("gamma_ahead", 0.0)
+    if isinstance(ahead, bool) or not isinstance(ahead, (int, float)):
+        raise ResultFileError(npz, f"'meta' gamma_ahead {ahead!r} is not a number (rad)")
     if meta["status"] not in STATUSES:
         raise ResultFileError(npz, f"'meta' status {meta['status']!r} is not one of "
                               f"{', '.join(STATUSES)}")

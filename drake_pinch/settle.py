@@ -14,7 +14,7 @@ alike, over a hold window of H = ``simulation.settle.hold`` seconds (default 1 s
    rolling model). This catches a grasp that rolls along an equilibrium manifold: on the disk at
    γ_s = 30° (hydroelastic) every relation holds and none of their residuals moves, but the
    disk still turns at ~4.6e-4 rad/s (0.27° in 10 s) and the joints with it;
-4. the command does not move: γ_s(t + T) of the scenario's schedule differs from γ_s(t) by at
+4. the command does not move: γ_s(t + T) of the run's γ_s source differs from γ_s(t) by at
    most that same angle (a transition's start, 90° held until t0 = 2 s, is not settled).
 
 Why these numbers: H = 1 s is longer than the hydroelastic grasp takes to reach its relations
@@ -41,12 +41,13 @@ hold window; a sub-count oscillation adds at most ~0.003 rad/s to it. Rules 2-3 
 trend and the drift of the angles over the hold window, so a grasp that slides along its
 equilibrium manifold at a steady mean speed under the tolerance is still not settled.
 
-The stop: with ``simulation.settle.enabled`` the simulator's monitor calls
-``metrics.Settler.update`` (in metrics, beside the relations it computes)
-at each of its checks; every ``simulation.settle.period`` (default 10 ms) of simulated time the
-settler reads the current sample from the diagram's ports, computes the relations with
-metrics.relations (one sample at a time) and applies ``judge`` over the samples of the last
-hold window. ``simulation.duration`` is the cap.
+The stop: with ``simulation.settle.enabled``, the caller passes ``metrics.Settler.for_run(s)``
+to sim.simulate as the run's observer (the CLI's run, reproduce and sweep do); every
+``simulation.settle.period`` (default 10 ms) of simulated time the run offers it the current
+sample (read from the diagram's ports, or the harness's own), it computes the relations with
+metrics.relations and applies ``judge`` over the samples of the last hold window. Rule 4 reads
+the look-ahead of the run's own γ_s source (backends.Sources.gamma_ahead; Result.gamma_ahead
+after the run), never the scenario's schedule. ``simulation.duration`` is the cap.
 """
 
 from __future__ import annotations
@@ -80,7 +81,7 @@ def rest_window(scenario) -> float:
     so (the prototype) or behind any part of the digital loop (sampling, quantisation, noise)."""
     from .backends import backend_class
 
-    w = float(getattr(backend_class(scenario.simulation.backend), "rest_window", 0.0))
+    w = float(backend_class(scenario.simulation.backend).rest_window)
     d = scenario.digital
     if d.sample_period > 0 or d.encoder_resolution_deg > 0 or d.noise_deg > 0:
         w = max(w, REST_WINDOW)
@@ -123,7 +124,10 @@ def _slopes(t: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def gamma_change(scenario, t: float) -> float:
-    """|γ_s(t + horizon) - γ_s(t)| (rad) of the scenario's schedule: rule 4's input."""
+    """|γ_s(t + horizon) - γ_s(t)| (rad) of the scenario's own schedule: rule 4's input for a
+    run on that schedule without a source to preview (a Result saved before
+    Result.gamma_ahead was logged, and the harness of backends.lsoda, which evaluates the same
+    schedule)."""
     from .gamma import gamma_at
 
     g, T = scenario.controller.gamma, scenario.simulation.settle.horizon

@@ -9,6 +9,7 @@ import threading
 import time
 from contextlib import contextmanager
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
@@ -24,7 +25,7 @@ from .kinematics import finger_models
 from .result import Result
 from .scenario import Scenario
 
-_RESULT_FIELDS = ("finger_state", "object_state", "torque", "gamma", "contacts", "energy")
+_RESULT_FIELDS = ("finger_state", "object_state", "torque", "gamma", "f_d", "contacts", "energy")
 GAP_GRACE_S = 0.02  # a tip may leave its face this long before the grasp counts as lost
 
 
@@ -37,9 +38,12 @@ class PinchDiagram:
         backend: the plant's Backend (drake_pinch.backends), holding its ports and knowledge.
         controller: the PinchController.
         gamma_source: the default γ_s TrajectorySource, or None when a source was given.
-        loggers: {name: VectorLogSink}, the Result fields.
+        loggers: {name: VectorLogSink}, the Result fields (those not a field of Result come
+            back in Result.extras: an `extend` hook may add its own).
         meshcat, visualization: given Meshcat and what visualize.add_visualization added.
         gamma_port, fd_port: the output ports feeding the controller's gamma_s and f_d.
+        sources: the same two as backends.Sources (what the backend's observers, the
+            integrator policy and the settle rule read: Sources.gamma_ahead).
         step_hook: what make_simulator installs where the backend logs at step ends
             (backend.logs_at_steps, e.g. integration_scheme "fast"): a _StepHook, else None.
     """
@@ -54,6 +58,7 @@ class PinchDiagram:
     gamma_port: object = None
     fd_port: object = None
     step_hook: object = None
+    sources: Sources | None = None
 
     @property
     def ports(self) -> PlantPorts:
@@ -75,7 +80,8 @@ def build_diagram(scenario: Scenario, meshcat=None, gamma_source=None, fd_source
         extend: called as extend(builder, pd) just before Build, with the PinchDiagram so far
             (pd.diagram is None then; pd.ports, pd.controller, pd.loggers, pd.gamma_port and
             pd.fd_port are set): add your own systems (a disturbance, a logger, ...) and
-            connect them to those ports. What it returns is ignored.
+            connect them to those ports; a VectorLogSink put in pd.loggers[name] (with log)
+            comes back in Result.extras[name]. What it returns is ignored.
         hand_damping: the hand's drivers apply -k_v q̇ on the true joint velocity
             (digital.add_driver_damping; the plant's own where it has implicit damping) and the
             controller feeds torque_without_damping: the twin of `drake-pinch hardware
@@ -85,8 +91,8 @@ def build_diagram(scenario: Scenario, meshcat=None, gamma_source=None, fd_source
     builder = DiagramBuilder()
     backend = make_backend(s)
     ports = backend.add_to(builder)
-    controller = builder.AddSystem(PinchController(
-        finger_models(s), s.tips.radius, s.controller.f_d, s.controller.k_v))
+    controller = builder.AddSystem(PinchController(finger_models(s), s.tips.radius,
+                                                   s.controller.k_v))
     controller.set_name("pinch_controller")
     torque = controller.GetOutputPort("torque")
     applied = controller.GetOutputPort("torque_without_damping") \
@@ -101,7 +107,8 @@ def build_diagram(scenario: Scenario, meshcat=None, gamma_source=None, fd_source
     fd_source = _source_port(builder, fd_source)
     if gamma_source is None:
         source = builder.AddSystem(
-            TrajectorySource(gamma_trajectory(s.controller.gamma, s.simulation.duration)))
+            TrajectorySource(gamma_trajectory(s.controller.gamma, s.simulation.duration,
+                                              ahead=s.simulation.settle.horizon)))
         source.set_name("gamma_s")
         gamma_source = source.get_output_port()
     if fd_source is None:
@@ -110,7 +117,8 @@ def build_diagram(scenario: Scenario, meshcat=None, gamma_source=None, fd_source
         fd_source = fd.get_output_port()
     builder.Connect(gamma_source, controller.GetInputPort("gamma_s"))
     builder.Connect(fd_source, controller.GetInputPort("f_d"))
-    observed = backend.add_observers(builder, Sources(gamma_s=gamma_source, f_d=fd_source))
+    sources = Sources(gamma_s=gamma_source, f_d=fd_source)
+    observed = backend.add_observers(builder, sources)
     loggers = {}
     if log:
         period = backend.log_period(s.simulation.log_period)
@@ -119,7 +127,7 @@ def build_diagram(scenario: Scenario, meshcat=None, gamma_source=None, fd_source
         trigger = ({TriggerType.kForced},) if backend.logs_at_steps else (period,)
         for name, port in (("finger_state", ports.finger_state),
                            ("object_state", ports.object_state),
-                           ("torque", torque), ("gamma", gamma_source),
+                           ("torque", torque), ("gamma", gamma_source), ("f_d", fd_source),
                            ("contacts", ports.contacts), *observed.items()):
             loggers[name] = LogVectorOutput(port, builder, *trigger)
     visualization = None
@@ -128,7 +136,7 @@ def build_diagram(scenario: Scenario, meshcat=None, gamma_source=None, fd_source
 
         visualization = add_visualization(builder, ports, s, meshcat)
     pd = PinchDiagram(None, backend, controller, source, loggers, meshcat, visualization,
-                      gamma_port=gamma_source, fd_port=fd_source)
+                      gamma_port=gamma_source, fd_port=fd_source, sources=sources)
     if extend is not None:
         extend(builder, pd)
     pd.diagram = builder.Build()
@@ -248,6 +256,42 @@ class _StepHook:
         return EventStatus.Succeeded()
 
 
+class RunObserver(Protocol):
+    """What simulate's `observer` is: something that watches a run at times of its choosing
+    and may end it (status stays "ok"). metrics.Settler, the stop once settled, is one.
+
+    The run asks ``due(t)`` at each of its checks (at least every CHECK_PERIOD of simulated
+    time; True counts as a sample taken) and, where it is, offers ``offer(samples,
+    gamma_ahead)`` a Result of those samples alone (the diagram: one at a time, read from its
+    ports by current_sample; a backend's own harness may offer a batch) with γ_s's look-ahead
+    at each (N,; None: samples.gamma_ahead, that of a single sample); ``offer`` returns the
+    index of the sample at which the run ends, or -1. The run then ends there with
+    ``message`` as its status message.
+    """
+
+    message: str
+
+    def due(self, t: float) -> bool: ...
+
+    def offer(self, samples: Result, gamma_ahead=None) -> int: ...
+
+
+def current_sample(pd: PinchDiagram, root_context) -> Result:
+    """The diagram's current sample as a one-sample Result (what a RunObserver is offered):
+    the plant's ports, γ_s and f_d from the controller's sources and γ_s's look-ahead over
+    simulation.settle.horizon (Sources.gamma_ahead); the torque is left zero."""
+    def read(port):
+        return np.array(port.Eval(port.get_system().GetMyContextFromRoot(root_context)),
+                        float)[None, :]
+
+    h, s = pd.ports, pd.backend.scenario
+    return Result(s, t=np.array([root_context.get_time()]), finger_state=read(h.finger_state),
+                  object_state=read(h.object_state), torque=np.zeros((1, 6)),
+                  gamma=read(pd.gamma_port)[:, 0], contacts=read(h.contacts),
+                  f_d=read(pd.fd_port)[:, 0],
+                  gamma_ahead=pd.sources.gamma_ahead(root_context, s.simulation.settle.horizon))
+
+
 class _Monitor:
     """Stops a run on NaN or on a lost contact, and reports progress.
 
@@ -256,7 +300,8 @@ class _Monitor:
     simulation.log_period, and a loss is reported at the first check that saw the gap.
     """
 
-    settle = None  # a metrics.Settler: the optional stop once settled (simulate sets it)
+    observer = None  # a RunObserver (simulate's), e.g. the stop once settled
+    _bar = None  # the progress bar, made at the first print
 
     def __init__(self, pd: PinchDiagram, s: Scenario, progress: bool):
         self.pd, self.s, self.progress = pd, s, progress
@@ -289,9 +334,11 @@ class _Monitor:
         stop = self._check_state(root_context, t) or self._check_contacts(root_context, t)
         if stop:
             return stop
-        # The optional stop once settled (drake_pinch.settle; status stays "ok").
-        if self.settle is not None and self.settle.update(t, root_context):
-            self.message = self.settle.message
+        # The run's observer (e.g. the stop once settled, drake_pinch.settle; status stays ok).
+        observer = self.observer
+        if observer is not None and observer.due(t) and \
+                observer.offer(current_sample(self.pd, root_context)) >= 0:
+            self.message = observer.message
             return EventStatus.ReachedTermination(None, self.message)
         if hook is not None and hook.switch_due(root_context, t):
             return EventStatus.ReachedTermination(None, "integrator switch")  # advance_to
@@ -335,7 +382,7 @@ class _Monitor:
     def _print(self, t, wall, end=""):
         from .progress import Progress  # tqdm; no carriage returns off a terminal
 
-        if getattr(self, "_bar", None) is None:
+        if self._bar is None:
             self._bar = Progress(self.s.simulation.duration, "  ", "s simulated")
         self._bar.update_to(t, f"{t / wall if wall > 0 else 0.0:.2f}x real time")
         if end:
@@ -414,7 +461,8 @@ def _interrupted_by(signum: int | None) -> str:
 
 def simulate(scenario: Scenario, meshcat=None, progress: bool | None = None,
              realtime_rate: float = 0.0, html=None, stats: dict | None = None,
-             hand_damping: bool = False) -> Result:
+             hand_damping: bool = False, extend=None, gamma_source=None, fd_source=None,
+             observer: RunObserver | None = None) -> Result:
     """Runs the scenario and returns its Result (metrics.summarize(result) reports on it).
 
     The scenario's backend says what runs it (Backend.runner): the Drake diagram
@@ -432,22 +480,37 @@ def simulate(scenario: Scenario, meshcat=None, progress: bool | None = None,
         stats: a dict to fill with the integrator's work: "derivatives", "steps" and
             "switches" ((t, scheme taken, derivatives until then) of integration_scheme "fast";
             empty otherwise).
-        hand_damping: build_diagram's (the one-diagram twin of a hand that damps); such a
-            run is always the diagram's.
+        hand_damping: build_diagram's (the one-diagram twin of a hand that damps).
+        extend, gamma_source, fd_source: build_diagram's: your own systems in the diagram and
+            your own γ_s (rad) / f_d (N) sources. The run keeps every check (a lost grasp,
+            NaN), its status, progress, html and the Result (γ_s and f_d as your sources gave
+            them; loggers `extend` puts in pd.loggers come back in Result.extras), and the
+            settle rule, the integrator policy and the report read your sources.
+        observer: a RunObserver that may end the run (status ok, its message), e.g. the stop
+            once settled of simulation.settle: ``observer=metrics.Settler.for_run(scenario)``
+            (None when the scenario's simulation.settle is off; the CLI's run, reproduce and
+            sweep pass it). Without one the run goes to simulation.duration.
+
+    A run with hand_damping, extend or a source of its own is always the diagram's (a
+    backend's own harness hosts none of them; for extend and sources it says so in one line
+    on stderr).
     """
-    if hand_damping:
+    custom = extend is not None or gamma_source is not None or fd_source is not None
+    run = None if hand_damping else make_backend(scenario).runner(
+        meshcat=meshcat, html=html, realtime_rate=realtime_rate, extended=custom)
+    if run is None:
         return run_diagram(scenario, meshcat=meshcat, progress=progress,
                            realtime_rate=realtime_rate, html=html, stats=stats,
-                           hand_damping=True)
-    run = make_backend(scenario).runner(meshcat=meshcat, html=html,
-                                        realtime_rate=realtime_rate) or run_diagram
+                           hand_damping=hand_damping, extend=extend, gamma_source=gamma_source,
+                           fd_source=fd_source, observer=observer)
     return run(scenario, meshcat=meshcat, progress=progress, realtime_rate=realtime_rate,
-               html=html, stats=stats)
+               html=html, stats=stats, observer=observer)
 
 
 def run_diagram(scenario: Scenario, meshcat=None, progress: bool | None = None,
                 realtime_rate: float = 0.0, html=None, stats: dict | None = None,
-                hand_damping: bool = False) -> Result:
+                hand_damping: bool = False, extend=None, gamma_source=None, fd_source=None,
+                observer: RunObserver | None = None) -> Result:
     """simulate's runner for the Drake diagram (build_diagram, make_simulator, the monitor)."""
     s = scenario
     progress = s.simulation.progress if progress is None else progress
@@ -455,12 +518,11 @@ def run_diagram(scenario: Scenario, meshcat=None, progress: bool | None = None,
         from .visualize import start_meshcat
 
         meshcat = start_meshcat()
-    pd = build_diagram(s, meshcat=meshcat, hand_damping=hand_damping)
+    pd = build_diagram(s, meshcat=meshcat, gamma_source=gamma_source, fd_source=fd_source,
+                       extend=extend, hand_damping=hand_damping)
     simulator, context, init = make_simulator(pd, s, realtime_rate)
     monitor = _Monitor(pd, s, progress)
-    from .metrics import Settler
-
-    monitor.settle = Settler.for_run(pd, s)
+    monitor.observer = observer
     simulator.set_monitor(monitor)
     if html is not None:
         pd.visualization.start_recording()
@@ -511,9 +573,12 @@ def result_from_logs(pd: PinchDiagram, context, scenario: Scenario,
     n = min(log.num_samples() for log in logs.values())
     t = logs["finger_state"].sample_times()[:n]
     data = {k: log.data()[:, :n].T for k, log in logs.items()}
+    ahead = pd.sources.gamma_ahead(context, scenario.simulation.settle.horizon,
+                                   t=float(t[-1]) if n else 0.0)
     return Result(
         scenario=scenario, t=t, finger_state=data["finger_state"],
         object_state=data["object_state"], torque=data["torque"], gamma=data["gamma"][:, 0],
+        f_d=data["f_d"][:, 0], gamma_ahead=ahead,
         contacts=data["contacts"], energy=data.get("energy", np.zeros((0, 0))),
         initial_forces=[] if init is None else [float(f) for f in init.forces],
         extras={k: v for k, v in data.items() if k not in _RESULT_FIELDS}, **fields)

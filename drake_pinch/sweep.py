@@ -581,7 +581,7 @@ def rest_time(result) -> float | None:
 
     ser = series(result)
     tol = tolerances(result)
-    fd = result.scenario.controller.f_d
+    fd = result.f_d[:, None]  # the logged f_d
     with np.errstate(invalid="ignore"):
         ok = (np.all(np.abs(ser.f_c - fd) <= tol["force_N"], axis=1)
               & (np.max(np.abs(ser.qdot), axis=1) <= tol["speed"])
@@ -632,6 +632,7 @@ def execute(task: dict) -> dict:
     own failure: the row's status is "error" and the message says what happened.
     """
     os.environ.setdefault("MPLBACKEND", "Agg")
+    from .metrics import Settler
     from .scenario import parse_scenario
     from .sim import simulate
 
@@ -646,7 +647,7 @@ def execute(task: dict) -> dict:
 
             kwargs = {"meshcat": start_meshcat(),
                       "html": str(Path(task["keep"]) / "recording.html")}
-        result = simulate(s, **kwargs)
+        result = simulate(s, observer=Settler.for_run(s), **kwargs)
         try:
             row = row_from_result(result)
         except Exception as e:  # e.g. a run that diverged at its first step: keep its status

@@ -20,9 +20,10 @@ def _potential(ctrl, x, gamma, f_d):
 
 def test_controller_is_minus_gradient_of_the_lyapunov_potential():
     s = Scenario()
-    ctrl = PinchController(finger_models(s), s.tips.radius, s.controller.f_d, s.controller.k_v)
+    ctrl = PinchController(finger_models(s), s.tips.radius, s.controller.k_v)
     context = ctrl.CreateDefaultContext()
     for _ in range(5):
+        ctrl.GetInputPort("f_d").FixValue(context, [s.controller.f_d])
         x = np.concatenate([RNG.uniform(-1, 1, 6), RNG.uniform(-2, 2, 6)])
         gamma = RNG.uniform(-1.5, 1.5)
         ctrl.GetInputPort("finger_state").FixValue(context, x)
@@ -34,12 +35,12 @@ def test_controller_is_minus_gradient_of_the_lyapunov_potential():
         for k in range(6):
             dx = np.zeros(12)
             dx[k] = h
-            grad[k] = (_potential(ctrl, x + dx, gamma, 4.0)
-                       - _potential(ctrl, x - dx, gamma, 4.0)) / (2 * h)
+            grad[k] = (_potential(ctrl, x + dx, gamma, s.controller.f_d)
+                       - _potential(ctrl, x - dx, gamma, s.controller.f_d)) / (2 * h)
         np.testing.assert_allclose(u_spring, -grad, atol=1e-7)
         np.testing.assert_allclose(u - u_spring, -s.controller.k_v * x[6:], atol=1e-15)
-        # The f_d input, when connected, replaces the parameter (torques scale with f_d).
-        ctrl.GetInputPort("f_d").FixValue(context, [2.0])
+        # The torques scale with the f_d input.
+        ctrl.GetInputPort("f_d").FixValue(context, [s.controller.f_d / 2])
         np.testing.assert_allclose(
             ctrl.GetOutputPort("torque_without_damping").Eval(context), u_spring / 2, atol=1e-12)
         context = ctrl.CreateDefaultContext()

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from drake_pinch.metrics import summarize
+from drake_pinch.metrics import Settler, summarize
 from drake_pinch.scenario import ScenarioError, load_scenario, scenario_variant
 from drake_pinch.sim import simulate
 
@@ -24,7 +24,7 @@ def _run(scheme):
         "controller.gamma.kind": "constant", "controller.gamma.gamma_deg": 45.0,
         "simulation.settle.enabled": True, "simulation.simulator.integration_scheme": scheme})
     stats = {}
-    r = simulate(s, stats=stats)
+    r = simulate(s, stats=stats, observer=Settler.for_run(s))
     return r, summarize(r), stats
 
 

@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drake_pinch.metrics import relations, series, summarize
+from drake_pinch.metrics import Settler, relations, series, summarize
 from drake_pinch.scenario import load_scenario, parse_scenario, scenario_variant
 from drake_pinch.sim import simulate
 
@@ -68,7 +68,7 @@ def _compare_at(result, ref: dict) -> None:
 def test_lsoda_matches_the_diagram_reference(name):
     ref = _reference()[name]
     s = _lsoda(parse_scenario(ref["scenario"], name))
-    r = simulate(s)
+    r = simulate(s, observer=Settler.for_run(s))
     assert r.status == ref["status"]
     assert r.status_message.startswith("settled:") == ref["settled"]
     assert abs(r.t[-1] - ref["end"]) <= SETTLE_SLACK
@@ -88,7 +88,7 @@ def _both(s):
         stats = {}
         run = scenario_variant(s, {"simulation.simulator.integration_scheme": scheme,
                                    "simulation.progress": False})
-        out[scheme] = (simulate(run, stats=stats), stats)
+        out[scheme] = (simulate(run, stats=stats, observer=Settler.for_run(run)), stats)
     return out
 
 

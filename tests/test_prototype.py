@@ -236,7 +236,7 @@ def test_tip_slip_is_the_tangential_sliding_distance():
     for i, nx in enumerate((1.0, -1.0)):
         C[:, 7 * i: 7 * i + 7] = [1.0, 0.0, 0.02 * (i * 2 - 1), 0.1, nx, 0.0, 1e-3]
     r = Result(scenario=s, t=t, finger_state=X, object_state=O, torque=np.zeros((N, 6)),
-               gamma=np.zeros(N), contacts=C)
+               gamma=np.zeros(N), contacts=C, f_d=np.full(N, s.controller.f_d))
     np.testing.assert_allclose(tip_slip(r, 0), [0.002, 0.002], rtol=1e-9)
     O[:, 4] = 0.0
     np.testing.assert_allclose(tip_slip(r, 0), [0.0, 0.0], atol=1e-15)

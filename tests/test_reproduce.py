@@ -5,8 +5,8 @@ import csv
 
 import pytest
 
+from drake_pinch.backends import backend_class
 from drake_pinch.cli import main
-from drake_pinch.reproduce import DURATION
 
 pytestmark = pytest.mark.slow  # two rolling runs of 36-52 s
 
@@ -39,7 +39,7 @@ def test_reproduce_writes_the_figures_and_tables(tmp_path, capsys, monkeypatch):
         assert abs(float(r["f_c1 [N]"]) - 4.0) < 1e-3
         # Each case runs until settled (or to the cap), and says why when it did not.
         assert (r["verdict"] == "reached") == (r["why not settled"] == "")
-        assert float(r["ended at [s]"]) <= DURATION["rolling"] + 1e-9
+        assert float(r["ended at [s]"]) <= backend_class("rolling").section6["duration"] + 1e-9
     by_case = {r["case"]: r for r in rows}
     # γ_s = 0°: in tolerance from ~18.5 s, then the half-disk still rolls (τ ≈ 3 s) until it
     # turns by less than 1e-3° in 10 s: settled and stopped at ~36 s, before the cap.

@@ -57,8 +57,7 @@ def _build(s: Scenario, log_period: float):
     builder = DiagramBuilder()
     backend = RollingBackend(s)
     ports = backend.add_to(builder)
-    ctrl = builder.AddSystem(PinchController(finger_models(s), s.tips.radius, s.controller.f_d,
-                                             s.controller.k_v))
+    ctrl = builder.AddSystem(PinchController(finger_models(s), s.tips.radius, s.controller.k_v))
     gamma = builder.AddSystem(ConstantVectorSource([math.radians(s.controller.gamma.gamma_deg)]))
     f_d = builder.AddSystem(ConstantVectorSource([s.controller.f_d]))
     builder.Connect(ports.finger_state, ctrl.GetInputPort("finger_state"))

@@ -62,7 +62,8 @@ def test_judge_reads_the_trend_of_each_residual():
 
 def _run(preset, **changes):
     base = {"simulation.progress": False, "simulation.settle.enabled": True}
-    return simulate(scenario_variant(load_scenario(preset), {**base, **changes}))
+    s = scenario_variant(load_scenario(preset), {**base, **changes})
+    return simulate(s, observer=metrics.Settler.for_run(s))
 
 
 def test_the_settle_stop_ends_a_settled_run_early_with_the_same_numbers(case):

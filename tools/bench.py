@@ -43,7 +43,7 @@ from pathlib import Path
 
 from drake_pinch.backends import backend_names
 from drake_pinch.gamma import PAPER_TRANSITION
-from drake_pinch.metrics import summarize
+from drake_pinch.metrics import Settler, summarize
 from drake_pinch.scenario import load_scenario, scenario_variant
 from drake_pinch.sim import advance_to, run_counts, simulate
 
@@ -99,10 +99,10 @@ def lsoda_cost(s, duration: float = 1.0) -> None:
 
     s = scenario_variant(s, {"simulation.duration": duration,
                              "simulation.simulator.integration_scheme": "lsoda"})
-    simulate(s)  # compiled kernels loaded
+    simulate(s, observer=Settler.for_run(s))  # compiled kernels loaded
     stats = {}
     c0 = time.process_time()
-    r = simulate(s, stats=stats)
+    r = simulate(s, stats=stats, observer=Settler.for_run(s))
     cpu = time.process_time() - c0
     K = _Kernels(s)
     y = np.zeros(20)
@@ -318,7 +318,7 @@ def run_cases(a, schemes) -> None:
             s = make(scheme)
             stats = {}
             c0 = time.process_time()
-            r = simulate(s, stats=stats)
+            r = simulate(s, stats=stats, observer=Settler.for_run(s))
             cpu = time.process_time() - c0
             sm = summarize(r)
             res = [v["residual"] for v in sm["equilibrium"].values()]

@@ -72,11 +72,13 @@ def digest(result) -> dict:
 
 
 def run_case(item):
+    from drake_pinch.metrics import Settler
     from drake_pinch.scenario import parse_scenario
     from drake_pinch.sim import simulate
 
     name, text = item
-    result = simulate(parse_scenario(text, name), progress=False)
+    s = parse_scenario(text, name)
+    result = simulate(s, progress=False, observer=Settler.for_run(s))
     return name, {"scenario": text, **digest(result)}
 
 

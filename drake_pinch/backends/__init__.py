@@ -108,6 +108,30 @@ class Sources:
     gamma_s: object
     f_d: object
 
+    def __post_init__(self):
+        self._ahead = None  # a context of the γ_s source's own, for gamma_ahead
+
+    def gamma_ahead(self, root_context, horizon: float, t: float | None = None) -> float:
+        """|γ_s(t + horizon) - γ_s(t)| (rad), t the time of `root_context` (or the given t), as
+        the γ_s source gives it: its system evaluated on a copy of its own context (state,
+        parameters) at those two times. A source whose system has input ports depends on the
+        run and has no known future: 0 (the settle rule then sees only what γ_s did, through
+        the relations)."""
+        system = self.gamma_s.get_system()
+        if system.num_input_ports() > 0:
+            return 0.0
+        own = system.GetMyContextFromRoot(root_context)
+        if self._ahead is None:
+            self._ahead = system.CreateDefaultContext()
+        ahead = self._ahead
+        ahead.SetTimeStateAndParametersFrom(own)
+        t = own.get_time() if t is None else float(t)
+        values = []
+        for when in (t, t + horizon):
+            ahead.SetTime(when)
+            values.append(float(self.gamma_s.Eval(ahead)[0]))
+        return abs(values[1] - values[0])
+
 
 class Backend(ABC):
     """One plant model. Construct it with a validated Scenario, then call :meth:`add_to` once.
@@ -126,21 +150,34 @@ class Backend(ABC):
     tolerances: ClassVar[dict]
 
     #: True where the diagram's loggers must publish at step ends (sim.py's step hook), not
-    #: periodically (the rolling backend's integration_scheme fast).
+    #: periodically (the rolling backend's integration_scheme fast). A backend may make it a
+    #: property of its scenario.
     logs_at_steps: ClassVar[bool] = False
-    #: The integrator switches of a run (the rolling backend's SchemeSwitch, set by
+    #: The integrator switches of a run (backends.integrators.SchemeSwitch, set by
     #: configure_simulator), None where there are none.
     scheme_switch = None
+    #: The window (s) of the report's rest statistic on this plant (drake_pinch.settle,
+    #: rest_window): 0, the instantaneous joint speed, where the plant's joint speeds are
+    #: smooth; > 0 where they jitter (a discrete plant under gravity).
+    rest_window: ClassVar[float] = 0.0
+    #: How Section 6's reproduction (drake_pinch.reproduce) runs this plant: None where it is
+    #: not one of Section 6's planar plants; else {"duration": each case's cap (s), "scheme":
+    #: the simulation.simulator.integration_scheme its cases run (None: the scenario's),
+    #: "style": its matplotlib line style in the figures (drake_pinch.paper_figures)}.
+    section6: ClassVar[dict | None] = None
 
     def __init__(self, scenario):
         self.scenario = scenario
         self.ports: PlantPorts | None = None
 
-    def runner(self, meshcat=None, html=None, realtime_rate: float = 0.0):
+    def runner(self, meshcat=None, html=None, realtime_rate: float = 0.0,
+               extended: bool = False):
         """What sim.simulate runs the scenario with, for its arguments: None (the default) for
         the Drake diagram (sim.run_diagram), or a function run(scenario, meshcat=, progress=,
-        realtime_rate=, html=, stats=) -> Result with simulate's contract (a backend's own
-        harness for the scenarios it can run, e.g. the rolling backend's lsoda)."""
+        realtime_rate=, html=, stats=, observer=) -> Result with simulate's contract (a
+        backend's own harness for the scenarios it can run, e.g. the rolling backend's lsoda).
+        `extended`: the run adds systems to the diagram or brings its own γ_s / f_d sources,
+        which only the diagram hosts."""
         return None
 
     @classmethod
@@ -189,6 +226,11 @@ _REGISTRY: dict[str, str] = {
     "rolling": "drake_pinch.backends.rolling:RollingBackend",
     "prototype": "drake_pinch.backends.prototype:PrototypeBackend",
 }
+
+
+#: The planar plants of Section 6 (drake_pinch.reproduce, "both"), the paper's own model last;
+#: how each runs there is its class's ``section6``.
+SECTION6_BACKENDS = ("hydroelastic", "rolling")
 
 
 def backend_names() -> tuple[str, ...]:

@@ -10,21 +10,27 @@ closed-loop right-hand side, with no copy of the equations:
     lyapunov.damping_power, energy_kernel  the Lyapunov monitor, eq. (32)-(33) (its own)
     gamma.gamma_kernel                    γ_s(t) of the scenario's schedule, every kind
 
-State (20): the plant's [x (9), ẋ (9), E_tips] and the monitor's ∫ k_v |q̇|² dt. f_d is the
-scenario's controller.f_d. scipy.integrate.LSODA (ODEPACK's stiff/non-stiff switching
-solver) takes one step at a time; after each step its dense output gives the states at the
-multiples of sim.CHECK_PERIOD and of simulation.log_period inside the step, where the run
-checks the state for NaN/inf and the tips for a lost face (sim.GAP_GRACE_S), applies the
-settle stop (metrics.Settler, every simulation.settle.period) and logs. The logged rows are
-filled by one compiled pass at the end, through the same kernels (contacts, torque with
-damping, energy), so the Result has the diagram's fields, samples and statuses.
+State (20): the plant's [x (9), ẋ (9), E_tips] and the monitor's ∫ k_v |q̇|² dt. The sources
+are the diagram's defaults, evaluated in the kernels: γ_s(t) of the scenario's schedule
+(gamma_kernel) and its constant controller.f_d; they are logged as the diagram logs its source
+ports (Result.gamma, Result.f_d, and Result.gamma_ahead, γ_s's look-ahead over
+simulation.settle.horizon, from the same schedule), so reports read both harnesses alike.
+
+scipy.integrate.LSODA (ODEPACK's stiff/non-stiff switching solver) takes one step at a time;
+after each step its dense output gives the states at the multiples of sim.CHECK_PERIOD and of
+simulation.log_period inside the step, where the run checks the state for NaN/inf and the tips
+for a lost face (sim.GAP_GRACE_S), offers the run's observer (sim.RunObserver, e.g.
+metrics.Settler) the samples it asks for, and logs. The logged rows are filled by one compiled
+pass at the end, through the same kernels (contacts, torque with damping, energy), so the
+Result has the diagram's fields, samples and statuses.
 
 Accuracy: rtol = simulation.simulator.accuracy, atol = accuracy × ATOL_SCALE per state
 entry (rad, m, rad/s, m/s, J). max_step_size (at most MAX_STEP) is LSODA's largest step.
 
 What the harness cannot express runs the diagram instead, with one line on stderr saying so
-(``lsoda_runner``): a digital loop (digital.*), a live Meshcat, a real-time rate. A user γ_s or
-f_d source and build_diagram's extend hook exist only on the diagram (build_diagram).
+(``lsoda_runner``): a digital loop (digital.*), a live Meshcat, a real-time rate, and a run with
+its own systems or γ_s / f_d sources (simulate's extend, gamma_source, fd_source: they exist
+only on the diagram, build_diagram).
 """
 
 from __future__ import annotations
@@ -57,9 +63,9 @@ ATOL_SCALE = 0.1 * np.r_[np.ones(6), 0.01, 0.01, 1.0, np.ones(6), 0.1, 0.1, 1.0,
 #: check points are held in a buffer of MAX_STEP / sim.CHECK_PERIOD rows.
 MAX_STEP = 0.1
 
-#: Simulated time (s) of settle checks offered to metrics.Settler at once (their relations
-#: computed in one call); a run that settled within them ends at the check that settled it,
-#: and what was integrated after it is dropped.
+#: Simulated time (s) of the observer's samples offered at once (e.g. metrics.Settler's
+#: relations computed in one call); a run that its observer ended within them ends at that
+#: sample, and what was integrated after it is dropped.
 SETTLE_BATCH = 0.25
 
 #: A run whose LSODA steps stay below STALL_STEP (s) for STALL_STEPS steps in a row has
@@ -182,12 +188,15 @@ def after_step(t_step, rwork, iwork, A, lines, arcs, grid, counters, check_T, ch
     return m, fail, kind
 
 
-def lsoda_runner(scenario, meshcat=None, html=None, realtime_rate: float = 0.0):
+def lsoda_runner(scenario, meshcat=None, html=None, realtime_rate: float = 0.0,
+                 extended: bool = False):
     """run_lsoda where the harness can run `scenario` as asked, else None after one line on
     stderr naming what the diagram runs instead (RollingBackend.runner)."""
     d = scenario.digital
     why = None
-    if d.sample_period > 0 or d.encoder_resolution_deg > 0 or d.torque_limit > 0:
+    if extended:
+        why = "systems or γ_s / f_d sources of a run's own (extend, gamma_source, fd_source)"
+    elif d.sample_period > 0 or d.encoder_resolution_deg > 0 or d.torque_limit > 0:
         why = "the digital loop (digital.*)"
     elif meshcat is not None and html is None:
         why = "a live Meshcat"
@@ -206,11 +215,19 @@ class _Kernels:
 
     def __init__(self, s):
         P, self.lines, self.arcs, _ = model_arrays(s)
-        controller = PinchController(finger_models(s), s.tips.radius, s.controller.f_d,
-                                     s.controller.k_v)
+        controller = PinchController(finger_models(s), s.tips.radius, s.controller.k_v)
+        # The sources: the diagram's defaults (sim.build_diagram), γ_s's schedule and f_d.
         self.A = np.concatenate([P, controller._params, gamma_params(s.controller.gamma),
                                  [float(s.controller.f_d), float(s.controller.k_v)]])
         self.Q = LyapunovMonitor(s).params
+        self.horizon = float(s.simulation.settle.horizon)
+
+    def gamma_ahead(self, T) -> np.ndarray:
+        """|γ_s(t + horizon) - γ_s(t)| (rad) at the times T of the harness's γ_s source (the
+        diagram's Sources.gamma_ahead)."""
+        G = self.A[_C_END:_G_END]
+        return np.array([abs(gamma_kernel(float(t) + self.horizon, G) - gamma_kernel(float(t), G))
+                         for t in np.atleast_1d(T)])
 
     def rhs(self, t, y):
         dy = np.empty(N_STATE)
@@ -225,14 +242,15 @@ class _Kernels:
         if n:
             sample_rows(np.ascontiguousarray(T), np.ascontiguousarray(Y), self.A, self.lines,
                         self.arcs, self.Q, *out.values())
+        out["f_d"] = np.full(n, self.A[_G_END])  # the constant f_d source, as logged
+        out["gamma_ahead"] = float(self.gamma_ahead(T[-1])[0]) if n else 0.0
         return out
 
 
 def run_lsoda(scenario, meshcat=None, progress: bool | None = None, realtime_rate: float = 0.0,
-              html=None, stats: dict | None = None) -> Result:
+              html=None, stats: dict | None = None, observer=None) -> Result:
     """Runs the scenario on the lsoda harness (module docstring); the same contract as
     sim.simulate. `html`: the Result replayed into a Meshcat recording (visualize)."""
-    from ..metrics import Settler
     from ..sim import (
         CHECK_PERIOD,
         GAP_GRACE_S,
@@ -260,7 +278,6 @@ def run_lsoda(scenario, meshcat=None, progress: bool | None = None, realtime_rat
     ode = solver._lsoda_solver
     ode.f = K.rhs
     work = ode._integrator
-    settler = Settler.for_run(None, s)
     stop = StopRequest()
     status, status_time, message = "ok", None, ""
     grid = np.array([CHECK_PERIOD, period, GAP_GRACE_S])
@@ -272,7 +289,7 @@ def run_lsoda(scenario, meshcat=None, progress: bool | None = None, realtime_rat
     counters = np.array([1, 1, 1], dtype=np.int64)
     gap = np.array([-1.0, 0.0, 0.0])
     steps, bar, last_print, t_end, tiny = 0, None, -1.0, 0.0, 0
-    pending_T, pending_Y = [], []  # settle checks not yet offered to the settler
+    pending_T, pending_Y = [], []  # the observer's samples not yet offered
     t0 = time.perf_counter()
     try:
         with _signals_interrupt(stop):
@@ -298,19 +315,19 @@ def run_lsoda(scenario, meshcat=None, progress: bool | None = None, realtime_rat
                                             log_Y, gap)
                 if fail >= 0:
                     mc = fail
-                if settler is not None:
+                if observer is not None:
                     for j in range(mc):
-                        if settler.due(check_T[j]):
+                        if observer.due(check_T[j]):
                             pending_T.append(float(check_T[j]))
                             pending_Y.append(check_Y[j].copy())
                     if pending_T and (fail >= 0 or solver.status != "running"
                                       or pending_T[-1] - pending_T[0] >= SETTLE_BATCH):
-                        j = settler.offer(Result(s, t=np.array(pending_T),
-                                                 **K.rows(np.array(pending_T),
-                                                          np.array(pending_Y))))
+                        TT = np.array(pending_T)
+                        j = observer.offer(Result(s, t=TT, **K.rows(TT, np.array(pending_Y))),
+                                          K.gamma_ahead(TT))
                         pending_T, pending_Y = [], []
-                        if j >= 0:  # settled: the run ends there (what follows is dropped)
-                            message, t_end = settler.message, settler.settled_at
+                        if j >= 0:  # the observer ends the run there (what follows is dropped)
+                            message, t_end = observer.message, float(TT[j])
                             counters[2] = int(np.searchsorted(log_T[:counters[2]],
                                                               t_end + 1e-12))
                             break

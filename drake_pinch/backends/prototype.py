@@ -294,6 +294,7 @@ class PrototypeBackend(HydroelasticBackend):
     # "Joints at rest" judges the mean of the true joint speeds over this window (s;
     # drake_pinch.settle.rest_speed): the discrete 3-D plant's speeds jitter under gravity.
     rest_window = REST_WINDOW
+    section6 = None  # Section 7's hand, not one of Section 6's planar plants
 
     @classmethod
     def start_for_gamma(cls, scenario, gamma0_deg: float) -> dict:

@@ -56,8 +56,7 @@ class DigitalController:
     def __init__(self, s: Scenario, timing: Timing, damping: str | None = None):
         d = s.digital
         self.s, self.timing = s, timing
-        self.controller = PinchController(finger_models(s), s.tips.radius, s.controller.f_d,
-                                          s.controller.k_v)
+        self.controller = PinchController(finger_models(s), s.tips.radius, s.controller.k_v)
         self.context = self.controller.CreateDefaultContext()
         self.damping = damping = check_damping(s, damping)
         self.port = self.controller.GetOutputPort(

@@ -93,21 +93,21 @@ def build_hand(s: Scenario, damping: str = "controller", period: float = 1e-3
     status.set_name("status_sampler")
     builder.Connect(ports.finger_state, status.get_input_port())
     gamma = builder.AddSystem(
-        TrajectorySource(gamma_trajectory(s.controller.gamma, s.simulation.duration)))
+        TrajectorySource(gamma_trajectory(s.controller.gamma, s.simulation.duration,
+                                          ahead=s.simulation.settle.horizon)))
     gamma.set_name("gamma_s")
     fd = builder.AddSystem(ConstantVectorSource([s.controller.f_d]))
     fd.set_name("f_d")
-    observed = backend.add_observers(builder, Sources(gamma.get_output_port(),
-                                                      fd.get_output_port()))
+    sources = Sources(gamma.get_output_port(), fd.get_output_port())
+    observed = backend.add_observers(builder, sources)
     period = backend.log_period(s.simulation.log_period)
-    trigger = ({TriggerType.kForced},) if getattr(backend, "logs_at_steps", False) \
-        else (period,)
+    trigger = ({TriggerType.kForced},) if backend.logs_at_steps else (period,)
     loggers = {name: LogVectorOutput(port, builder, *trigger) for name, port in (
         ("finger_state", ports.finger_state), ("object_state", ports.object_state),
-        ("torque", command.get_output_port()), ("gamma", gamma.get_output_port()),
-        ("contacts", ports.contacts), *observed.items())}
-    pd = PinchDiagram(None, backend, None, gamma, loggers, gamma_port=gamma.get_output_port(),
-                      fd_port=fd.get_output_port())
+        ("torque", command.get_output_port()), ("gamma", sources.gamma_s),
+        ("f_d", sources.f_d), ("contacts", ports.contacts), *observed.items())}
+    pd = PinchDiagram(None, backend, None, gamma, loggers, gamma_port=sources.gamma_s,
+                      fd_port=sources.f_d, sources=sources)
     pd.diagram = builder.Build()
     pd.diagram.set_name(f"drake_pinch hand[{s.name}, {backend.name}]")
     pd.status_sampler = status
