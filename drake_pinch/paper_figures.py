@@ -251,7 +251,7 @@ def _steady_figures(by_backend) -> Iterator[tuple[str, Figure]]:
     fig, ax = _figure((6, 4))
     _tplot(ax, by_backend, lambda s, r: [s.f_c[:, 0], s.f_c[:, 1]],
            ["$f_{c1}$", "$f_{c2}$"], "[N]", "Fig. 8: grasping force response")
-    ax.axhline(r0.scenario.controller.f_d, color="k", ls=":", lw=0.8)
+    ax.plot(r0.t, r0.f_d, color="k", ls=":", lw=0.8)  # the logged f_d
     yield "fig08_grasping_force", _done(fig)
     fig, ax = _figure((11, 4), 1, 2)
     _tplot(ax[0], by_backend, lambda s, r: [deg(s.alpha), deg(s.phi0)],

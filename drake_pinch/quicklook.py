@@ -32,7 +32,7 @@ def quicklook_figure(result: Result, summary: dict | None = None) -> Figure:
     a = ax[0, 0]
     a.plot(t[live], ser.f_c[live, 0], label="$f_{c1}$")
     a.plot(t[live], ser.f_c[live, 1], "--", label="$f_{c2}$")
-    a.axhline(s.controller.f_d, color="k", lw=0.8, ls=":", label="$f_d$")
+    a.plot(t, result.f_d, color="k", lw=0.8, ls=":", label="$f_d$")
     a.set_ylabel("contact force [N]")
     a.set_title("Grasping force (cf. Fig. 8)")
     a.legend()

@@ -211,7 +211,7 @@ def _check_loaded(npz: Path, arrays: dict) -> tuple[dict, str]:
         if a.dtype.kind not in "fiu":
             raise ResultFileError(npz, f"array '{name}' is not numeric ({a.dtype})")
         if name == "energy" and a.size == 0:
-            continue  # the hydroelastic backend logs no energy
+            continue  # a plant without a Lyapunov monitor logs no energy
         ok = (a.ndim == 1 and a.shape[0] == n) if cols is None else (
             a.ndim == 2 and a.shape[0] == n and (cols == "any" or a.shape[1] == cols))
         if not ok:

@@ -8,8 +8,20 @@ import tokenize
 
 import pytest
 
-from drake_pinch import cli, sim, view, visualize
+from drake_pinch import (
+    cli,
+    hold,
+    metrics,
+    paper_figures,
+    reproduce,
+    result,
+    settle,
+    sim,
+    view,
+    visualize,
+)
 from drake_pinch.backends import backend_names
+from drake_pinch.hardware import standin
 
 
 def _pieces(module):
@@ -32,7 +44,11 @@ def _pieces(module):
     return names, strings, prose
 
 
-@pytest.mark.parametrize("module", [sim, cli, view, visualize], ids=lambda m: m.__name__)
+MODULES = [sim, cli, view, visualize, result, metrics, settle, hold, reproduce, paper_figures,
+           standin]
+
+
+@pytest.mark.parametrize("module", MODULES, ids=lambda m: m.__name__)
 def test_no_backend_name_in_module(module):
     names, strings, prose = _pieces(module)
     for name in backend_names():

@@ -4,7 +4,7 @@ Drake configs (SimulatorConfig, MultibodyPlantConfig) with their deprecated YAML
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from drake_pinch.backends.rolling import configure_simulator
+from drake_pinch.backends.integrators import configure_simulator
 from drake_pinch.gamma import PAPER_TRANSITION, gamma_at
 from drake_pinch.scenario import (
     ScenarioError,
@@ -67,15 +67,15 @@ def test_deprecated_aliases_map_into_the_drake_configs():
 def _applied_schemes(monkeypatch) -> list:
     """Records the integration_scheme of every SimulatorConfig the rolling backend applies
     (pybind hands back an IntegratorBase, which does not say its scheme)."""
-    import drake_pinch.backends.rolling as rolling
+    import drake_pinch.backends.integrators as integrators
 
-    seen, apply = [], rolling.ApplySimulatorConfig
+    seen, apply = [], integrators.ApplySimulatorConfig
 
     def spy(config, simulator):
         seen.append(config.integration_scheme)
         return apply(config, simulator)
 
-    monkeypatch.setattr(rolling, "ApplySimulatorConfig", spy)
+    monkeypatch.setattr(integrators, "ApplySimulatorConfig", spy)
     return seen
 
 
