@@ -272,7 +272,8 @@ def _transition_figures(by_backend) -> Iterator[tuple[str, Figure]]:
     deg = np.degrees
     fig, ax = _figure((5 * len(by_backend), 4.5), 1, len(by_backend), squeeze=False)
     for j, (b, (r, _)) in enumerate(by_backend.items()):
-        k2 = int(np.searchsorted(r.t, r.scenario.controller.gamma.t0)) - 1
+        # the last sample before the logged γ_s leaves its start (the transition's t0)
+        k2 = int(np.argmax(np.abs(r.gamma - r.gamma[0]) > 1e-9)) - 2
         draw_configuration(ax[0, j], r, max(k2, 0), "0.6")
         draw_configuration(ax[0, j], r, -1, "k")
         ax[0, j].set_title(f"Fig. 12: stable at $\\gamma_s$=90° (grey, t = 2 s) and 0° (black) "

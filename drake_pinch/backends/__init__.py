@@ -109,26 +109,33 @@ class Sources:
     f_d: object
 
     def __post_init__(self):
-        self._ahead = None  # a context of the γ_s source's own, for gamma_ahead
+        self._ahead = None  # a context to evaluate γ_s ahead in (gamma_ahead)
 
     def gamma_ahead(self, root_context, horizon: float, t: float | None = None) -> float:
-        """|γ_s(t + horizon) - γ_s(t)| (rad), t the time of `root_context` (or the given t), as
-        the γ_s source gives it: its system evaluated on a copy of its own context (state,
-        parameters) at those two times. A source whose system has input ports depends on the
-        run and has no known future: 0 (the settle rule then sees only what γ_s did, through
-        the relations)."""
+        """|γ_s(t + horizon) - γ_s(t)| (rad), t the time of the diagram's `root_context` (or
+        the given t), as the γ_s source gives it: evaluated on a copy of the context (state,
+        parameters) at those two times. A source without inputs (a TrajectorySource, a
+        ConstantVectorSource, a Sine) copies its own context only; one with inputs copies the
+        whole diagram's, so what feeds it and depends on time (a Sine into an Adder) gives its
+        future, and what has state (the plant, for a γ_s computed from the grasp) holds it:
+        such a source's future is the one its inputs give at the current state."""
         system = self.gamma_s.get_system()
-        if system.num_input_ports() > 0:
-            return 0.0
         own = system.GetMyContextFromRoot(root_context)
-        if self._ahead is None:
-            self._ahead = system.CreateDefaultContext()
-        ahead = self._ahead
-        ahead.SetTimeStateAndParametersFrom(own)
+        if system.num_input_ports() == 0:
+            if self._ahead is None:
+                self._ahead = system.CreateDefaultContext()
+            self._ahead.SetTimeStateAndParametersFrom(own)
+            ahead = self._ahead
+        else:
+            if self._ahead is None:
+                self._ahead = root_context.Clone()
+            else:
+                self._ahead.SetTimeStateAndParametersFrom(root_context)
+            ahead = system.GetMyContextFromRoot(self._ahead)
         t = own.get_time() if t is None else float(t)
         values = []
         for when in (t, t + horizon):
-            ahead.SetTime(when)
+            self._ahead.SetTime(when)  # a root context (the subsystem's own, or the copy)
             values.append(float(self.gamma_s.Eval(ahead)[0]))
         return abs(values[1] - values[0])
 

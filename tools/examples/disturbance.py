@@ -2,10 +2,14 @@
 
 ``ObjectPush`` outputs an ExternallyAppliedSpatialForce on the object's body (a force pulse of
 --force N at --direction-deg in the grasp plane, from --start for --length seconds) and, for
-logging, the force as a 3-vector. drake_pinch.build_diagram's ``extend`` hook adds it before
-the diagram is built and connects it to the plant's ``get_applied_spatial_force_input_port()``,
-so this script needs a backend that is a MultibodyPlant (``PlantPorts.plant``, the hydroelastic
-one). The controller regulates grip force and relative orientation only (it holds no position),
+logging, the force as a 3-vector. ``dp.simulate(scenario, extend=...)`` passes the hook to
+build_diagram, which calls it before the diagram is built: it adds the push, connects it to the
+plant's ``get_applied_spatial_force_input_port()`` (so this script needs a backend that is a
+MultibodyPlant, ``PlantPorts.plant``, the hydroelastic one) and puts its logger in pd.loggers,
+which brings the push back in ``Result.extras["push"]``. The run keeps simulate's checks: a push
+that pulls the object out of the grasp ends it with status grasp_lost.
+
+The controller regulates grip force and relative orientation only (it holds no position),
 so a push moves the grasped object and the fingers together; the script prints how far, along
 the push, and whether the grasp held and recovered f_d.
 
@@ -58,11 +62,9 @@ def object_push_system(plant, body_name: str, force: np.ndarray, start: float, l
     return ObjectPush()
 
 
-def build(scenario, force: np.ndarray, start: float, length: float):
-    """The pinch diagram with an ObjectPush on the object; returns (pd, push logger)."""
+def extension(scenario, force: np.ndarray, start: float, length: float):
+    """The `extend` hook adding an ObjectPush on the object and its logger ("push")."""
     from pydrake.systems.primitives import LogVectorOutput
-
-    added = {}
 
     def extend(builder, pd):
         plant = pd.ports.plant
@@ -75,19 +77,9 @@ def build(scenario, force: np.ndarray, start: float, length: float):
                         plant.get_applied_spatial_force_input_port())
         # The same period as pd's own loggers (a discrete plant logs once per step).
         period = pd.backend.log_period(scenario.simulation.log_period)
-        added["log"] = LogVectorOutput(push.GetOutputPort("force"), builder, period)
+        pd.loggers["push"] = LogVectorOutput(push.GetOutputPort("force"), builder, period)
 
-    pd = dp.build_diagram(scenario, extend=extend)
-    return pd, added["log"]
-
-
-def simulate(pd, push_log, scenario):
-    """Runs the diagram; returns (Result, logged push force (N, 3))."""
-    simulator, context, init = dp.make_simulator(pd, scenario)
-    simulator.AdvanceTo(scenario.simulation.duration)
-    result = dp.result_from_logs(pd, context, scenario, init)
-    push = push_log.FindLog(context).data().T[: len(result.t)]
-    return result, push
+    return extend
 
 
 def plot(result, push, path: str) -> None:
@@ -132,18 +124,19 @@ def main():
     unit = np.array([np.cos(direction), np.sin(direction), 0.0])
     try:
         scenario = dp.scenario_variant(dp.load_scenario(args.scenario), changes)
-        pd, push_log = build(scenario, args.force * unit, args.start, args.length)
+        result = dp.simulate(scenario, extend=extension(scenario, args.force * unit,
+                                                        args.start, args.length))
     except (dp.ScenarioError, ValueError) as e:
         p.error(str(e))
-    result, push = simulate(pd, push_log, scenario)
+    push = result.extras["push"]
     t, xy = result.t, result.object_state[:, :2]
     before = xy[t < args.start][-1]
     along = (xy - before) @ unit[:2]  # displacement along the push, m
     across = (xy - before) @ np.array([-unit[1], unit[0]])
-    period = pd.backend.log_period(scenario.simulation.log_period)
+    period = dp.make_backend(scenario).log_period(scenario.simulation.log_period)
     impulse = float(np.sum(push @ unit) * period)
     f = result.contacts[:, [0, 7]]
-    f_d = scenario.controller.f_d
+    f_d = float(result.f_d[-1])  # the logged f_d
     after = t >= args.start
     plot(result, push, args.out)
     print(f"push {args.force:g} N at {args.direction_deg:g} deg for {args.length:g} s (logged "
