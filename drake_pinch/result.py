@@ -166,10 +166,12 @@ class Result:
         if "f_d" not in arrays:  # saved before f_d was logged: the scenario's constant f_d
             arrays["f_d"] = np.full(len(arrays["t"]), float(scenario.controller.f_d))
         if "gamma_ahead" not in meta:  # saved before it was: the scenario's schedule's
-            from .settle import gamma_change
+            from .gamma import gamma_at
 
+            g = scenario.controller.gamma
             t_end = float(arrays["t"][-1]) if len(arrays["t"]) else 0.0
-            meta["gamma_ahead"] = gamma_change(scenario, t_end)
+            meta["gamma_ahead"] = abs(gamma_at(g, t_end + scenario.simulation.settle.horizon)
+                                      - gamma_at(g, t_end))
         return Result(scenario=scenario, **{k: arrays[k] for k in (*_ARRAYS, "f_d")}, **meta,
                       extras=extras)
 

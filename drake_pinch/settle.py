@@ -123,23 +123,13 @@ def _slopes(t: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return b, y.mean(axis=0) + b * (t[-1] - t.mean())
 
 
-def gamma_change(scenario, t: float) -> float:
-    """|γ_s(t + horizon) - γ_s(t)| (rad) of the scenario's own schedule: rule 4's input for a
-    run on that schedule without a source to preview (a Result saved before
-    Result.gamma_ahead was logged, and the harness of backends.lsoda, which evaluates the same
-    schedule)."""
-    from .gamma import gamma_at
-
-    g, T = scenario.controller.gamma, scenario.simulation.settle.horizon
-    return abs(gamma_at(g, t + T) - gamma_at(g, t))
-
-
 def judge(t, residuals, tolerances, names, pose, hold: float, horizon: float,
           angle_limit: float, gamma_ahead: float = 0.0) -> Verdict:
     """The settling rule (module docstring) over samples t (N,) of the relations' residuals
     (N, k) with their tolerances (k,) and names, and pose (N, m): the joint and object angles
     (rad). The samples must already be those of the window to judge (t[-1] - t[0] ≈ hold).
-    gamma_ahead: how much γ_s will still change within the horizon (gamma_change, rad)."""
+    gamma_ahead: how much γ_s will still change within the horizon (rad; the run's source's
+    look-ahead, backends.Sources.gamma_ahead, Result.gamma_ahead)."""
     if gamma_ahead > angle_limit:
         return Verdict(False, f"gamma_s will still change by {np.degrees(gamma_ahead):.2g} deg "
                               f"within the {horizon:g} s horizon")

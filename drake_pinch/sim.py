@@ -482,10 +482,12 @@ def simulate(scenario: Scenario, meshcat=None, progress: bool | None = None,
             empty otherwise).
         hand_damping: build_diagram's (the one-diagram twin of a hand that damps).
         extend, gamma_source, fd_source: build_diagram's: your own systems in the diagram and
-            your own γ_s (rad) / f_d (N) sources. The run keeps every check (a lost grasp,
-            NaN), its status, progress, html and the Result (γ_s and f_d as your sources gave
-            them; loggers `extend` puts in pd.loggers come back in Result.extras), and the
-            settle rule, the integrator policy and the report read your sources.
+            your own γ_s (rad) / f_d (N) sources (a System, added to this run's diagram, so a
+            new one per run, or a function builder -> output port). The run keeps every check
+            (a lost grasp, NaN), its status, progress, html and the Result (γ_s and f_d as
+            your sources gave them; loggers `extend` puts in pd.loggers come back in
+            Result.extras), and the settle rule, the integrator policy and the report read
+            your sources.
         observer: a RunObserver that may end the run (status ok, its message), e.g. the stop
             once settled of simulation.settle: ``observer=metrics.Settler.for_run(scenario)``
             (None when the scenario's simulation.settle is off; the CLI's run, reproduce and
