@@ -14,7 +14,7 @@ alike, over a hold window of H = ``simulation.settle.hold`` seconds (default 1 s
    rolling model). This catches a grasp that rolls along an equilibrium manifold: on the disk at
    γ_s = 30° (hydroelastic) every relation holds and none of their residuals moves, but the
    disk still turns at ~4.6e-4 rad/s (0.27° in 10 s) and the joints with it;
-4. the command does not move: γ_s(t + T) of the scenario's schedule differs from γ_s(t) by at
+4. the command does not move: γ_s(t + T) of the run's γ_s source differs from γ_s(t) by at
    most that same angle (a transition's start, 90° held until t0 = 2 s, is not settled).
 
 Why these numbers: H = 1 s is longer than the hydroelastic grasp takes to reach its relations
@@ -41,12 +41,13 @@ hold window; a sub-count oscillation adds at most ~0.003 rad/s to it. Rules 2-3 
 trend and the drift of the angles over the hold window, so a grasp that slides along its
 equilibrium manifold at a steady mean speed under the tolerance is still not settled.
 
-The stop: with ``simulation.settle.enabled`` the simulator's monitor calls
-``metrics.Settler.update`` (in metrics, beside the relations it computes)
-at each of its checks; every ``simulation.settle.period`` (default 10 ms) of simulated time the
-settler reads the current sample from the diagram's ports, computes the relations with
-metrics.relations (one sample at a time) and applies ``judge`` over the samples of the last
-hold window. ``simulation.duration`` is the cap.
+The stop: with ``simulation.settle.enabled``, the caller passes ``metrics.Settler.for_run(s)``
+to sim.simulate as the run's observer (the CLI's run, reproduce and sweep do); every
+``simulation.settle.period`` (default 10 ms) of simulated time the run offers it the current
+sample (read from the diagram's ports, or the harness's own), it computes the relations with
+metrics.relations and applies ``judge`` over the samples of the last hold window. Rule 4 reads
+the look-ahead of the run's own γ_s source (backends.Sources.gamma_ahead; Result.gamma_ahead
+after the run), never the scenario's schedule. ``simulation.duration`` is the cap.
 """
 
 from __future__ import annotations
@@ -80,7 +81,7 @@ def rest_window(scenario) -> float:
     so (the prototype) or behind any part of the digital loop (sampling, quantisation, noise)."""
     from .backends import backend_class
 
-    w = float(getattr(backend_class(scenario.simulation.backend), "rest_window", 0.0))
+    w = float(backend_class(scenario.simulation.backend).rest_window)
     d = scenario.digital
     if d.sample_period > 0 or d.encoder_resolution_deg > 0 or d.noise_deg > 0:
         w = max(w, REST_WINDOW)
@@ -125,20 +126,13 @@ def _slopes(t: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return b, ym + b * (t[-1] - tm)
 
 
-def gamma_change(scenario, t: float) -> float:
-    """|γ_s(t + horizon) - γ_s(t)| (rad) of the scenario's schedule: rule 4's input."""
-    from .gamma import gamma_at
-
-    g, T = scenario.controller.gamma, scenario.simulation.settle.horizon
-    return abs(gamma_at(g, t + T) - gamma_at(g, t))
-
-
 def judge(t, residuals, tolerances, names, pose, hold: float, horizon: float,
           angle_limit: float, gamma_ahead: float = 0.0) -> Verdict:
     """The settling rule (module docstring) over samples t (N,) of the relations' residuals
     (N, k) with their tolerances (k,) and names, and pose (N, m): the joint and object angles
     (rad). The samples must already be those of the window to judge (t[-1] - t[0] ≈ hold).
-    gamma_ahead: how much γ_s will still change within the horizon (gamma_change, rad)."""
+    gamma_ahead: how much γ_s will still change within the horizon (rad; the run's source's
+    look-ahead, backends.Sources.gamma_ahead, Result.gamma_ahead)."""
     if gamma_ahead > angle_limit:
         return Verdict(False, f"gamma_s will still change by {np.degrees(gamma_ahead):.2g} deg "
                               f"within the {horizon:g} s horizon")
