@@ -1,15 +1,13 @@
-"""Hostile input: every value validated before the run, outputs only
-where the user said, every option checked before the run, corrupt results named, progress
-without carriage returns off a terminal.
+"""Hostile input: outputs only where the user said, every option checked before the run,
+corrupt results named, progress without carriage returns off a terminal (the scenario's own
+values: test_scenario.py).
 
 Bad input is caught before a simulation: the `no_run` fixture makes any simulation, view or
 reproduction fail the test, so each of these tests also proves "before the run".
 """
 
-import dataclasses
 import io
 import json
-import math
 import os
 import shutil
 import socket
@@ -19,24 +17,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from pydrake.multibody.plant import MultibodyPlantConfig
-from pydrake.systems.analysis import SimulatorConfig
 
 import drake_pinch.models as models
 from drake_pinch import metrics
 from drake_pinch.cli import build_parser, main
 from drake_pinch.progress import Progress
 from drake_pinch.result import ResultFileError
-from drake_pinch.scenario import (
-    MAX_TIP_TETRAHEDRA,
-    Scenario,
-    ScenarioError,
-    _check_finite,
-    _check_types,
-    load_scenario,
-    tip_tetrahedra,
-    validate,
-)
+from drake_pinch.scenario import load_scenario
 from drake_pinch.text import printable, safe_folder_name
 
 ROOT = os.geteuid() == 0
@@ -78,154 +65,6 @@ def locked(tmp_path):
     yield d
     d.chmod(0o755)
 
-
-# --- item 5: every value validated ------------------------------------------------------------
-@pytest.mark.parametrize("yaml_text, expected", [
-    ("controller: {gamma: {kind: transition, t0: .nan}}",
-     "controller.gamma.t0 must be a finite number, got nan"),
-    ("controller: {gamma: {kind: transition, rate: .inf}}",
-     "controller.gamma.rate must be a finite number, got inf"),
-    ("object: {shape: polygon, vertices: [[0, 0], [0.02, .nan], [0, 0.02]]}",
-     "object.vertices[1][1] must be a finite number, got nan"),
-    ("initial: {object_position: [.nan, 0.065]}",
-     "initial.object_position[0] must be a finite number, got nan"),
-    ("initial: {relative_orientation_deg: .nan}",
-     "initial.relative_orientation_deg must be a finite number, got nan"),
-    ("initial: {phi1_deg: -.inf}", "initial.phi1_deg must be a finite number, got -inf"),
-    ("initial: {contact_heights: [0.004, .nan]}",
-     "initial.contact_heights[1] must be a finite number"),
-    ("fingers: {masses: [0.045, .nan, 0.015]}", "fingers.masses[1] must be a finite number"),
-    ("simulation: {duration: nan}", "simulation.duration must be a finite number"),
-])
-def test_every_number_must_be_finite(tmp_path, capsys, no_run, yaml_text, expected):
-    path = tmp_path / "bad.yaml"
-    path.write_text(yaml_text + "\n")
-    code, err = _main(capsys, ["run", str(path), "--out", str(tmp_path / "o")])
-    _one_line_exit_2(code, err, expected)
-    assert "unreachable" not in err
-
-
-def test_non_finite_command_line_values(tmp_path, capsys, no_run):
-    for option in ("--duration", "--time-step", "--gamma-deg"):
-        code, err = _main(capsys, ["run", "paper-parallel", option, "nan", "--out",
-                                   str(tmp_path / "o")])
-        _one_line_exit_2(code, err, "must be a finite number, got nan")
-
-
-@pytest.mark.parametrize("yaml_text, expected", [
-    ("object:\n  mass: 0.04\n  mass: 0.05\n",
-     "duplicate key 'object.mass' at line 3 (first at line 2)"),
-    ("name: a\ndescription: x\nname: b\n", "duplicate key 'name' at line 3 (first at line 1)"),
-    ("controller: {gamma: {t0: 1, t0: 2}}\n", "duplicate key 'controller.gamma.t0'"),
-])
-def test_duplicate_keys_are_an_error(tmp_path, capsys, no_run, yaml_text, expected):
-    path = tmp_path / "dup.yaml"
-    path.write_text(yaml_text)
-    code, err = _main(capsys, ["run", str(path), "--out", str(tmp_path / "o")])
-    _one_line_exit_2(code, err, expected)
-    assert f"file '{path}'" in err
-
-
-@pytest.mark.parametrize("text", ["", "\n\n", "# only a comment\n# and another\n", "---\n"])
-def test_empty_or_comment_only_file_is_all_defaults(tmp_path, text):
-    path = tmp_path / "empty.yaml"
-    path.write_text(text)
-    assert load_scenario(path) == Scenario()
-
-
-@pytest.mark.parametrize("yaml_text, expected", [
-    ("object: {mass: heavy}", "object.mass must be a number, got 'heavy'"),
-    ("fingers: {masses: [0.045, light, 0.015]}",
-     "fingers.masses[1] must be a number, got 'light'"),
-    ("fingers: {masses: 3}", "fingers.masses must be a list, got 3"),
-    ("initial: {elbows: [-1, 0.5]}", "initial.elbows[1] must be an integer, got 0.5"),
-    ("simulation: {progress: 3}", "simulation.progress must be true or false, got 3"),
-    ("name: 12", "name must be a string, got 12"),
-    ("tips: 5", "tips must be a mapping of fields, got 5"),
-    ("object: {mass: !kg 3}", "is not valid YAML"),
-])
-def test_wrong_type_names_the_field_path_and_the_type(tmp_path, capsys, no_run, yaml_text,
-                                                      expected):
-    path = tmp_path / "bad.yaml"
-    path.write_text(yaml_text + "\n")
-    code, err = _main(capsys, ["run", str(path), "--out", str(tmp_path / "o")])
-    _one_line_exit_2(code, err, expected)
-
-
-def test_numbers_written_as_yaml_strings_are_still_numbers(tmp_path):
-    """YAML 1.1 reads 1e-2 (no dot) as a string; yaml_load_typed converts it, so must we."""
-    path = tmp_path / "ok.yaml"
-    path.write_text("object: {mass: 1e-2}\nsimulation: {duration: '0.5'}\n")
-    s = load_scenario(path)
-    assert s.object.mass == 0.01 and s.simulation.duration == 0.5
-
-
-def test_embedded_drake_config_structs_are_walked_too():
-    """The checks go through dataclasses and pydrake config structs (``__fields__``) alike, so
-    a Drake config embedded in the schema is checked without naming its fields."""
-    @dataclasses.dataclass
-    class Holder:
-        simulator: SimulatorConfig = dataclasses.field(default_factory=SimulatorConfig)
-        plant: list[MultibodyPlantConfig] = dataclasses.field(default_factory=list)
-
-    with pytest.raises(ScenarioError, match=r"^plant\[0\]\.time_step must be a number, "
-                                            r"got 'fast'$"):
-        _check_types({"plant": [{"time_step": "fast"}]}, Holder, "")
-    with pytest.raises(ScenarioError, match=r"unknown field 'simulator\.acuracy'; allowed "
-                                            r"here: accuracy, integration_scheme"):
-        _check_types({"simulator": {"acuracy": 1e-3}}, Holder, "")
-    h = Holder(plant=[MultibodyPlantConfig()])
-    _check_finite(h, "")
-    h.plant[0].penetration_allowance = math.nan
-    with pytest.raises(ScenarioError, match=r"plant\[0\]\.penetration_allowance must be a "
-                                            r"finite number, got nan"):
-        _check_finite(h, "")
-
-
-def test_encoding_error_names_the_file(tmp_path, capsys, no_run):
-    path = tmp_path / "latin1.yaml"
-    path.write_bytes("name: caf\xe9\n".encode("latin-1"))
-    code, err = _main(capsys, ["run", str(path), "--out", str(tmp_path / "o")])
-    _one_line_exit_2(code, err, f"file '{path}' is not UTF-8 text: byte 0xe9 at offset 9")
-
-
-@pytest.mark.parametrize("yaml_text, expected", [
-    ("simulation: {duration: 1e9, time_step: 1e-9}",
-     "= 1e+18 plant steps, more than the limit of 5e+07"),
-    ("tips: {resolution_hint: 1e-4}",
-     "tips.resolution_hint 0.0001 m meshes each tip with ~1.3e+08 tetrahedra, more than the "
-     "limit of 2.1e+06"),
-    ("simulation: {duration: 2e4, log_period: 1e-3, backend: rolling}",
-     "= 2e+07 logged samples, more than the limit of 1e+06"),
-])
-def test_absurd_cost_is_refused_unless_forced(tmp_path, capsys, no_run, yaml_text, expected):
-    path = tmp_path / "costly.yaml"
-    path.write_text(yaml_text + "\n")
-    code, err = _main(capsys, ["run", str(path), "--out", str(tmp_path / "o")])
-    _one_line_exit_2(code, err, expected)
-    assert "--force" in err
-    load_scenario(path, force=True)  # --force lets it through (not run here: it is absurd)
-    assert not (tmp_path / "o").exists()  # refused before anything was written
-
-
-def test_cost_bounds_apply_after_the_command_line_overrides(tmp_path, capsys, no_run):
-    code, err = _main(capsys, ["run", "paper-parallel", "--duration", "1e6", "--time-step",
-                               "1e-5", "--out", str(tmp_path / "o")])
-    _one_line_exit_2(code, err, "1e+11 plant steps")
-    with pytest.raises(no_run):  # forced: validation passes and the run starts
-        main(["run", "paper-parallel", "--duration", "1e6", "--time-step", "1e-5", "--force",
-              "--out", str(tmp_path / "o"), "--debug"])
-
-
-def test_tip_mesh_estimate_follows_drakes_refinement():
-    """8^(L+1) tetrahedra, L the first level whose 4·2^L equator chords are <= the hint."""
-    r = 0.01
-    assert tip_tetrahedra(r, 0.0025) == 8**4  # the default: chord 2r sin(π/16) = 3.9 mm > 2.5
-    assert tip_tetrahedra(r, 2 * r * math.sin(math.pi / 16)) == 8**3
-    assert tip_tetrahedra(r, 1.0) == 8  # an octahedron, Drake's coarsest
-    assert tip_tetrahedra(r, 1e-9) == 8**9  # Drake's cap, level 8
-    assert tip_tetrahedra(r, 2.46e-4) == MAX_TIP_TETRAHEDRA  # the largest accepted level
-    validate(load_scenario("paper-parallel"))  # every preset is within the bounds
 
 
 # --- item 3: output only where the user said --------------------------------------------------

@@ -27,7 +27,9 @@ A 3-D plant (``prototype``) exports the planar ports as projections onto the gra
     plane_pose:         X_WP, a RigidTransform (not a port): the grasp plane {P} in {W}
 
 Adding a plant: write ``backends/<name>.py`` with a Backend subclass and add one line to
-``_REGISTRY`` below (or call :func:`register_backend` from your own code).
+``_REGISTRY`` below (or call :func:`register_backend` from your own code); where it reads
+scenario fields of its own (``tips.*`` of its contact model), a :class:`BackendConfig` beside it
+checks them, registered in ``_CONFIGS``.
 """
 
 from __future__ import annotations
@@ -183,28 +185,91 @@ class Backend(ABC):
         """Sets q (6), q̇ (6), object pose x_o (3) and velocity (3) in the root context."""
 
 
+class BackendConfig:
+    """What one plant asks of a scenario: the checks of the fields only it reads (``tips.*``
+    of its contact model, the 3-D hand), and its cost estimate for the bounds of
+    drake_pinch.validation. Registered beside the Backend (``_CONFIGS``); its module stays
+    light to import, since every scenario load runs it. Class methods only; raise
+    drake_pinch.schema.ScenarioError naming the field.
+
+    Class attributes:
+        three_d: the plant takes the 3-D objects (schema.SHAPES_3D) and the ``hand`` section.
+        tip_models: the values of ``tips.model`` it builds.
+        discrete: its state advances in ``simulation.plant.time_step`` steps (else its steps
+            are error-controlled: see :meth:`plant_steps`).
+    """
+
+    three_d: ClassVar[bool] = False
+    tip_models: ClassVar[tuple[str, ...]] = ("hydroelastic",)
+    discrete: ClassVar[bool] = True
+
+    @classmethod
+    def check(cls, scenario) -> None:
+        """Checks the fields this plant alone reads (after the checks every plant shares)."""
+
+    @classmethod
+    def plant_steps(cls, scenario) -> tuple[float, str]:
+        """(a lower bound on the run's plant steps, how it was computed, for the message)."""
+        m = scenario.simulation
+        return (m.duration / m.plant.time_step,
+                "simulation.duration / simulation.plant.time_step")
+
+    @classmethod
+    def logged_period(cls, scenario) -> float:
+        """The period (s) the run logs at: a discrete plant at least one step apart."""
+        m = scenario.simulation
+        return max(m.log_period, m.plant.time_step) if cls.discrete else m.log_period
+
+    @classmethod
+    def check_cost(cls, scenario, hint: str) -> None:
+        """Refuses what makes this plant's run absurdly costly beyond its steps and samples
+        (`hint` ends the message: how to force it)."""
+
+
 # name -> "module:Class", imported on first use (pydrake-heavy modules load lazily).
 _REGISTRY: dict[str, str] = {
     "hydroelastic": "drake_pinch.backends.hydroelastic:HydroelasticBackend",
     "rolling": "drake_pinch.backends.rolling:RollingBackend",
     "prototype": "drake_pinch.backends.prototype:PrototypeBackend",
 }
+# name -> "module:Class" of its BackendConfig (light modules: validation builds no plant).
+_CONFIGS: dict[str, str] = {
+    "hydroelastic": "drake_pinch.backends.hydroelastic_config:HydroelasticConfig",
+    "rolling": "drake_pinch.backends.rolling_config:RollingConfig",
+    "prototype": "drake_pinch.backends.prototype_config:PrototypeConfig",
+}
+#: simulation.backend when a scenario leaves it out.
+DEFAULT_BACKEND = "hydroelastic"
 
 
 def backend_names() -> tuple[str, ...]:
     return tuple(_REGISTRY)
 
 
-def register_backend(name: str, target: str) -> None:
-    """Registers a Backend subclass by "module:Class" (for plants outside this package)."""
+def register_backend(name: str, target: str, config: str | None = None) -> None:
+    """Registers a Backend subclass by "module:Class" (for plants outside this package), and
+    optionally its BackendConfig by "module:Class" (default: BackendConfig, no own fields)."""
     _REGISTRY[name] = target
+    if config is not None:
+        _CONFIGS[name] = config
+
+
+def _load(target: str):
+    module, cls = target.split(":")
+    return getattr(importlib.import_module(module), cls)
 
 
 def backend_class(name: str) -> type[Backend]:
     if name not in _REGISTRY:
         raise KeyError(f"unknown backend '{name}'; allowed: {', '.join(_REGISTRY)}")
-    module, cls = _REGISTRY[name].split(":")
-    return getattr(importlib.import_module(module), cls)
+    return _load(_REGISTRY[name])
+
+
+def backend_config(name: str) -> type[BackendConfig]:
+    """The BackendConfig of a registered backend (BackendConfig where it registered none)."""
+    if name not in _REGISTRY:
+        raise KeyError(f"unknown backend '{name}'; allowed: {', '.join(_REGISTRY)}")
+    return _load(_CONFIGS[name]) if name in _CONFIGS else BackendConfig
 
 
 def make_backend(scenario) -> Backend:
