@@ -6,12 +6,18 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
-import socket
 import sys
-import tempfile
 from pathlib import Path
 
+from .cli_options import (
+    html_file,
+    long_name,
+    nonnegative_seconds,
+    output_folder,
+    port,
+    positive_int,
+    realtime_rate,
+)
 from .text import printable, safe_folder_name
 
 EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT, EXIT_RUN_FAILED, EXIT_NOT_SETTLED = 0, 1, 2, 3, 4
@@ -22,8 +28,7 @@ def _fail(message: str, code: int = EXIT_BAD_INPUT) -> int:
     return code
 
 
-# Option checks, all before anything runs: argparse calls these as `type=` and turns the
-# ArgumentTypeError into one line and exit 2 (_Parser.error).
+# Option checks: drake_pinch.cli_options; argparse turns their errors into one line (_Parser).
 class _Parser(argparse.ArgumentParser):
     """argparse with its errors as one line, 'drake-pinch: error: ...', and exit 2 (no usage
     block), like every other bad input."""
@@ -32,134 +37,14 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_BAD_INPUT, f"drake-pinch: error: {printable(message)}\n")
 
 
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a whole number >= 1, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be a whole number >= 1, got {value}")
-    return value
-
-
-def _realtime_rate(text: str) -> float:
-    """> 0, or 0 for 'as fast as possible' (Drake's Simulator: a target rate of 0 means no
-    pacing), finite."""
-    try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
-    if not (math.isfinite(value) and value >= 0):
-        raise argparse.ArgumentTypeError(
-            f"must be a finite number > 0 (simulated seconds per wall-clock second), or 0 for "
-            f"as fast as possible; got {text!r}")
-    return value
-
-
-def _nonnegative_seconds(text: str) -> float:
-    """A finite number of seconds >= 0."""
-    try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
-    if not (math.isfinite(value) and value >= 0):
-        raise argparse.ArgumentTypeError(f"must be a finite number of seconds >= 0, got "
-                                         f"{text!r}")
-    return value
-
-
-def _port(text: str) -> int:
-    """A TCP port in 1-65535 that can be opened on localhost now (Meshcat opens it later)."""
-    try:
-        port = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a port number in 1-65535, got {text!r}") \
-            from None
-    if not 1 <= port <= 65535:
-        raise argparse.ArgumentTypeError(f"must be a port number in 1-65535, got {port}")
-    if port < 1024:  # Drake's Meshcat refuses them, whoever runs it
-        raise argparse.ArgumentTypeError(
-            f"port {port} is privileged (below 1024) and Meshcat does not open such ports; "
-            "use 1024-65535, or leave --port out for the first free one from 7000")
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
-        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # TIME_WAIT is free
-        try:
-            probe.bind(("127.0.0.1", port))
-        except PermissionError:
-            raise argparse.ArgumentTypeError(
-                f"port {port} cannot be opened on localhost: permission denied (ports below "
-                "1024 need administrator rights); leave --port out for the first free one "
-                "from 7000") from None
-        except OSError as e:
-            raise argparse.ArgumentTypeError(
-                f"port {port} cannot be opened on localhost: {e.strerror} (in use by another "
-                "program?); leave --port out for the first free one from 7000") from None
-    return port
-
-
-def _probe_folder(folder: Path, what: str) -> str | None:
-    """Creates, writes and deletes a probe file in `folder`; returns why that failed, or
-    None. Root-proof: it tries, rather than reading permission bits."""
-    try:
-        with tempfile.NamedTemporaryFile(dir=folder, prefix=".drake-pinch-probe-") as fh:
-            fh.write(b"probe")
-            fh.flush()
-    except OSError as e:
-        return f"{what} '{folder}' is not writable: {e.strerror or e}"
-    return None
-
-
-def _html_file(text: str) -> str:
-    """A file that can be written: not a folder, in a folder that exists and is writable."""
-    path = Path(text)
-    if path.is_dir():
-        raise argparse.ArgumentTypeError(f"'{text}' is a folder; give the name of a file")
-    folder = path.parent
-    if not folder.is_dir():
-        raise argparse.ArgumentTypeError(f"the folder of '{text}' does not exist")
-    if path.exists() and not os.access(path, os.W_OK):
-        raise argparse.ArgumentTypeError(f"'{text}' is not writable")
-    why = _probe_folder(folder, "the folder")
-    if why:
-        raise argparse.ArgumentTypeError(f"'{text}': {why}")
-    return text
-
-
-def _long_name(out: Path, option: str) -> str | None:
-    """Why `out` cannot be a path on this file system (a part longer than NAME_MAX), or None."""
-    try:
-        name_max = os.pathconf(".", "PC_NAME_MAX")
-    except (OSError, ValueError):
-        name_max = 255
-    long = [p for p in out.parts if len(os.fsencode(p)) > name_max]
-    if long:
-        return (f"{option}: the name '{long[0][:40]}...' is {len(os.fsencode(long[0]))} bytes "
-                f"long; this file system allows at most {name_max}")
-    return None
-
-
-def _output_folder(out: Path, option: str) -> str | None:
-    """Makes `out` (parents too) and probes that files can be written there; returns why
-    not, or None. Called before a run, so that a bad --out does not waste it."""
-    why = _long_name(out, option)
-    if why:
-        return why
-    try:
-        exists_not_dir = out.exists() and not out.is_dir()
-    except OSError as e:
-        return f"{option} '{out}' cannot be used as an output folder: {e.strerror}"
-    if exists_not_dir:
-        return f"{option} '{out}' is a file, not a folder"
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        return f"{option} '{out}' cannot be used as an output folder: {e.strerror}"
-    return _probe_folder(out, option)
+SET_HELP = ("YAML text layered on the scenario as a file's fields are (before the other "
+            "options), e.g. --set '{controller: {f_d: 3.0}, tips: {friction: 0.8}}'")
 
 
 def _apply_overrides(s, args):
-    """The command-line overrides, then the whole validation (cost bounds unless --force);
-    returns a validated copy."""
+    """The command line's options as dotted-path changes (scenario_variant, drake_pinch.fields:
+    the setter sweep axes use too), then the whole validation (cost bounds unless --force);
+    returns a validated copy. `s` has --set layered on it already (load_scenario)."""
     from .gamma import PAPER_TRANSITION
     from .scenario import scenario_variant
 
@@ -223,7 +108,7 @@ def cmd_run(args) -> int:
 
     try:
         # force=True here: the cost bounds apply to the scenario after the overrides
-        s = _apply_overrides(load_scenario(args.scenario, force=True), args)
+        s = _apply_overrides(load_scenario(args.scenario, force=True, overrides=args.set), args)
     except (ScenarioError, ValueError) as e:
         return _fail(str(e))
     if args.out:
@@ -235,7 +120,7 @@ def cmd_run(args) -> int:
             print(f"drake-pinch: the scenario name '{printable(s.name)}' holds "
                   f"{', '.join(changes)}; writing to '{printable(out)}' (--out picks a folder)",
                   file=sys.stderr)
-    why = _output_folder(out, "--out")
+    why = output_folder(out, "--out")
     if why:
         return _fail(why)
     print(f"drake-pinch: {printable(s.name)} ({s.object.shape}, {s.simulation.backend}), "
@@ -268,7 +153,7 @@ def cmd_view(args) -> int:
     from .scenario import ScenarioError, load_scenario
 
     try:
-        s = _apply_overrides(load_scenario(args.scenario, force=True), args)
+        s = _apply_overrides(load_scenario(args.scenario, force=True, overrides=args.set), args)
     except (ScenarioError, ValueError) as e:
         return _fail(str(e))
     try:
@@ -313,7 +198,7 @@ def cmd_reproduce(args) -> int:
     backends = list(BACKENDS) if args.backend == "both" else [args.backend]
     jobs = args.jobs or max(1, os.cpu_count() or 1)
     out = Path(args.out)
-    why = _output_folder(out, "--out")
+    why = output_folder(out, "--out")
     if why:
         return _fail(why)
     _stop_signals_interrupt()
@@ -375,7 +260,7 @@ def cmd_sweep(args) -> int:
     except SpecError as e:
         return _fail(str(e))
     out = Path(args.out) if args.out else Path("runs") / f"sweep-{spec.name}"
-    why = _long_name(out, "--out")
+    why = long_name(out, "--out")
     if why:
         return _fail(why)
     jobs = args.jobs or max(1, os.cpu_count() or 1)
@@ -418,6 +303,7 @@ def build_parser() -> argparse.ArgumentParser:
     r = sub.add_parser("run", parents=[common],
                         help="simulate one scenario and report the equilibrium")
     r.add_argument("scenario", help="a preset name (see 'drake-pinch list') or a YAML file")
+    r.add_argument("--set", metavar="YAML", help=SET_HELP)
     r.add_argument("--gamma-deg", type=float, help="constant gamma_s in degrees")
     r.add_argument("--transition", action="store_true",
                    help="the paper's gamma_s transition: 90 deg, then (pi/2) e^(-10 (t-2)) "
@@ -430,7 +316,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--force", action="store_true",
                    help="run even when the scenario exceeds the cost bounds (plant steps, "
                         "logged samples, tip mesh size; see drake_pinch.scenario)")
-    r.add_argument("--html", metavar="FILE", type=_html_file,
+    r.add_argument("--html", metavar="FILE", type=html_file,
                    help="also record the run in Meshcat (on localhost) and write it to FILE as "
                         "a standalone HTML page that plays from disk")
     r.add_argument("--check", action="store_true",
@@ -442,17 +328,18 @@ def build_parser() -> argparse.ArgumentParser:
     v = sub.add_parser("view", parents=[common],
                         help="watch and steer a scenario live in Meshcat (localhost)")
     v.add_argument("scenario", help="a preset name (see 'drake-pinch list') or a YAML file")
+    v.add_argument("--set", metavar="YAML", help=SET_HELP)
     v.add_argument("--backend", choices=backend_names(), help="plant backend")
     v.add_argument("--time-step", type=float, help="discrete plant time step in seconds")
     v.add_argument("--gamma-deg", type=float,
                    help="start the gamma_s slider here (degrees; default the scenario's "
                         "gamma_s at t = 0)")
-    v.add_argument("--port", type=_port,
+    v.add_argument("--port", type=port,
                    help="Meshcat port on localhost (default the first free one from 7000)")
-    v.add_argument("--realtime-rate", type=_realtime_rate, default=1.0,
+    v.add_argument("--realtime-rate", type=realtime_rate, default=1.0,
                    help="target simulated seconds per wall-clock second, > 0 (0: as fast as "
                         "possible; default 1)")
-    v.add_argument("--max-time", type=_nonnegative_seconds,
+    v.add_argument("--max-time", type=nonnegative_seconds,
                    help="stop after this many simulated seconds (default: run until Stop "
                         "or Ctrl-C)")
     v.set_defaults(func=cmd_view, transition=False, duration=None, no_progress=True)
@@ -465,7 +352,7 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--backend", choices=(*BACKENDS, "both"), default=BACKENDS[-1],
                     help=f"plant backend(s) (default {BACKENDS[-1]}, the paper's model)")
     rp.add_argument("--out", default="runs/reproduce", help="output folder")
-    rp.add_argument("--jobs", type=_positive_int,
+    rp.add_argument("--jobs", type=positive_int,
                     help="parallel processes, >= 1 (default: all cores)")
     rp.add_argument("--only", nargs="+", metavar="CASE",
                     help="only these cases, by whole name: shape-gamma<deg>-backend or "
@@ -502,7 +389,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--force", action="store_true",
                     help="run even when the SPEC makes more runs than the limit (10^5) or a "
                          "run exceeds the cost bounds of 'run' (see docs/sweeps.md)")
-    sw.add_argument("--worker-timeout", type=_nonnegative_seconds, default=None,
+    sw.add_argument("--worker-timeout", type=nonnegative_seconds, default=None,
                     metavar="S", help="--engine dask: stop (exit 3, for --resume) after S "
                     "seconds with runs left and no worker (default 120)")
     sw.set_defaults(func=cmd_sweep)
@@ -529,7 +416,7 @@ def _hardware_setup(args, what: str):
     from .scenario import ScenarioError, load_scenario, scenario_variant
 
     try:
-        s = load_scenario(args.scenario, force=True)
+        s = load_scenario(args.scenario, force=True, overrides=args.set)
         changes = {}
         if args.duration is not None:
             changes["simulation.duration"] = args.duration
@@ -544,7 +431,7 @@ def _hardware_setup(args, what: str):
         return _fail(str(e))
     out = Path(args.out) if args.out else Path("runs") / \
         f"{safe_folder_name(f'{s.name}-{what}')[0]}"
-    why = _output_folder(out, "--out")
+    why = output_folder(out, "--out")
     if why:
         return _fail(why)
     return s, timing, out
@@ -624,6 +511,7 @@ def _add_hardware_parsers(sub, common) -> None:
 
     link = _Parser(add_help=False)
     link.add_argument("scenario", help="a preset name (see 'drake-pinch list') or a YAML file")
+    link.add_argument("--set", metavar="YAML", help=SET_HELP)
     link.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep",
                       help="lockstep: the hand advances one period per command (simulated "
                            "time); realtime: wall-clock pacing (default lockstep)")

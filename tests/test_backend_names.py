@@ -8,7 +8,17 @@ import tokenize
 
 import pytest
 
-from drake_pinch import cli, sim, view, visualize
+from drake_pinch import (
+    cli,
+    cli_options,
+    fields,
+    scenario,
+    sim,
+    typed_yaml,
+    validation,
+    view,
+    visualize,
+)
 from drake_pinch.backends import backend_names
 
 
@@ -32,7 +42,8 @@ def _pieces(module):
     return names, strings, prose
 
 
-@pytest.mark.parametrize("module", [sim, cli, view, visualize], ids=lambda m: m.__name__)
+@pytest.mark.parametrize("module", [sim, cli, cli_options, view, visualize, scenario, fields,
+                                    typed_yaml, validation], ids=lambda m: m.__name__)
 def test_no_backend_name_in_module(module):
     names, strings, prose = _pieces(module)
     for name in backend_names():

@@ -3,6 +3,7 @@ and overrides layer through Drake's typed loader, and every value is validated b
 with one line naming the field (the `no_run` fixture fails any test that starts a run)."""
 
 import dataclasses
+import json
 import math
 
 import pytest
@@ -210,3 +211,34 @@ def test_tip_mesh_estimate_follows_drakes_refinement():
     assert tip_tetrahedra(r, 1e-9) == 8**9  # Drake's cap, level 8
     assert tip_tetrahedra(r, 2.46e-4) == MAX_TIP_TETRAHEDRA  # the largest accepted level
     validate(load_scenario("paper-parallel"))  # every preset is within the bounds
+
+
+def test_override_text_layers_on_the_file_as_drakes_loaders_do():
+    """A mapping updates the fields below it, a list is given whole; the rest is the file's."""
+    s = load_scenario("paper-halfdisk", overrides="{controller: {f_d: 3}, initial: "
+                                                  "{contact_heights: [0.003, -0.002]}}")
+    base = load_scenario("paper-halfdisk")
+    assert s.controller.f_d == 3.0 and isinstance(s.controller.f_d, float)
+    assert s.initial.contact_heights == [0.003, -0.002]
+    assert s.controller.k_v == base.controller.k_v and s.object == base.object
+    assert s.initial.force == base.initial.force
+    with pytest.raises(ScenarioError, match=r"^--set: controller\.k_v must be a number, got "
+                                            r"'soft' \(str\)$"):
+        load_scenario("paper-halfdisk", overrides="controller: {k_v: soft}")
+
+
+def test_set_reaches_the_plant(tmp_path, capsys):
+    """--set f_d and the tip stiffness k of eq. (7) reach the plant: after 2 s each tip presses
+    with f_c within 1 % of f_d (the grasp is still closing the last 0.2 %), and its deformation
+    is the contact law's at rest, Δx = sqrt(f_c cos φ_f / k) with the k given (eq. 24)."""
+    out = tmp_path / "o"
+    code = main(["run", "paper-parallel", "--backend", "rolling", "--duration", "2",
+                 "--no-progress", "--set", "{controller: {f_d: 3.0}, tips: {stiffness: 4.0e4}}",
+                 "--out", str(out)])
+    assert code == 0, capsys.readouterr().err
+    final = json.loads((out / "summary.json").read_text())["final"]
+    assert final["contact_force"] == pytest.approx([3.0, 3.0], rel=1e-2)
+    for f, angle, dx in zip(final["contact_force"], final["force_angle_deg"],
+                            final["deformation"]):
+        assert dx == pytest.approx(math.sqrt(f * math.cos(math.radians(angle)) / 4.0e4),
+                                   rel=1e-3)
