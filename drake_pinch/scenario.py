@@ -46,7 +46,7 @@ from .schema import (
 )
 from .text import printable
 from .typed_yaml import MAX_YAML_VALUES, load_typed, read_text_file, show, yaml_data, yaml_number
-from .validation import MAX_LOG_SAMPLES, MAX_PLANT_STEPS, check_finite, validate
+from .validation import MAX_LOG_SAMPLES, MAX_PLANT_STEPS, check_finite, map_aliases, validate
 
 # The names sweep.py imports (one parser and one number rule in the project).
 _parse_path = parse_path
@@ -109,6 +109,7 @@ def parse_scenario(text: str, where: str = "scenario", force: bool = False,
     else:
         _alias_conflicts(raw, where)
         scenario = load_typed(Scenario, text, raw, where, defaults=base)
+    map_aliases(scenario)  # a deprecated alias of this layer, into its field before the next
     return validate(scenario, force=force) if check else scenario
 
 

@@ -213,7 +213,7 @@ def test_tip_mesh_estimate_follows_drakes_refinement():
     validate(load_scenario("paper-parallel"))  # every preset is within the bounds
 
 
-def test_override_text_layers_on_the_file_as_drakes_loaders_do():
+def test_override_text_layers_on_the_file_as_drakes_loaders_do(tmp_path):
     """A mapping updates the fields below it, a list is given whole; the rest is the file's."""
     s = load_scenario("paper-halfdisk", overrides="{controller: {f_d: 3}, initial: "
                                                   "{contact_heights: [0.003, -0.002]}}")
@@ -222,6 +222,11 @@ def test_override_text_layers_on_the_file_as_drakes_loaders_do():
     assert s.initial.contact_heights == [0.003, -0.002]
     assert s.controller.k_v == base.controller.k_v and s.object == base.object
     assert s.initial.force == base.initial.force
+    # A deprecated alias in the file is its field before the next layer: the override wins.
+    path = tmp_path / "alias.yaml"
+    path.write_text("simulation: {time_step: 0.002}\n")
+    assert load_scenario(path, overrides="simulation: {plant: {time_step: 0.001}}"
+                         ).simulation.plant.time_step == 0.001
     with pytest.raises(ScenarioError, match=r"^--set: controller\.k_v must be a number, got "
                                             r"'soft' \(str\)$"):
         load_scenario("paper-halfdisk", overrides="controller: {k_v: soft}")
