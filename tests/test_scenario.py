@@ -247,3 +247,18 @@ def test_set_reaches_the_plant(tmp_path, capsys):
                             final["deformation"]):
         assert dx == pytest.approx(math.sqrt(f * math.cos(math.radians(angle)) / 4.0e4),
                                    rel=1e-3)
+
+
+def test_each_plant_checks_the_fields_it_reads():
+    """tips.stiffness is the rolling plant's k (eq. 7): refused there, unread (and so not a
+    reason to refuse) by the MultibodyPlant tips, whose own fields are checked instead."""
+    text = "tips: {stiffness: -1.0}\nsimulation: {backend: %s}\n"
+    with pytest.raises(ScenarioError, match="tips.stiffness must be a positive number"):
+        parse_scenario(text % "rolling")
+    assert parse_scenario(text % "hydroelastic").tips.stiffness == -1.0
+    with pytest.raises(ScenarioError, match="tips.relaxation_time must be a positive number"):
+        parse_scenario("tips: {relaxation_time: 0}\nsimulation: {backend: hydroelastic}\n")
+    parse_scenario("tips: {relaxation_time: 0}\nsimulation: {backend: rolling}\n")
+    with pytest.raises(ScenarioError, match="object.shape 'cube' is 3-D: it needs "
+                                            "simulation.backend 'prototype'"):
+        parse_scenario("object: {shape: cube}\nsimulation: {backend: rolling}\n")
