@@ -10,13 +10,18 @@ import pytest
 
 from drake_pinch import (
     cli,
+    cli_options,
+    fields,
     hold,
     metrics,
     paper_figures,
     reproduce,
     result,
+    scenario,
     settle,
     sim,
+    typed_yaml,
+    validation,
     view,
     visualize,
 )
@@ -44,8 +49,8 @@ def _pieces(module):
     return names, strings, prose
 
 
-MODULES = [sim, cli, view, visualize, result, metrics, settle, hold, reproduce, paper_figures,
-           standin]
+MODULES = [sim, cli, cli_options, view, visualize, result, metrics, settle, hold, reproduce,
+           paper_figures, standin, scenario, fields, typed_yaml, validation]
 
 
 @pytest.mark.parametrize("module", MODULES, ids=lambda m: m.__name__)

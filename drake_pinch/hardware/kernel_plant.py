@@ -185,6 +185,9 @@ class KernelPlant:
         K = self.K
         hand_rows(self._T[:n], self._Y[:n], self._U[:n], self.kvh, K.A, K.lines, K.arcs, K.Q,
                   *out.values())
+        # the hand's sources, as the diagram's stand-in logs them: the schedule, a constant f_d
+        out["f_d"] = np.full(n, K.A[_G_END])
+        out["gamma_ahead"] = float(K.gamma_ahead(self._T[n - 1])[0]) if n else 0.0
         return out
 
     def logs(self) -> tuple[np.ndarray, dict]:
