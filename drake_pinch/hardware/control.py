@@ -73,9 +73,13 @@ class DigitalController:
         """Evaluates the torque once (the compiled kernel compiles on its first call, seconds
         that must not fall into the first period)."""
         c = self.context
-        self.controller.GetInputPort("finger_state").FixValue(c, np.zeros(2 * NUM_JOINTS))
-        self.controller.GetInputPort("gamma_s").FixValue(c, [0.0])
-        self.controller.GetInputPort("f_d").FixValue(c, [self.s.controller.f_d])
+        # Fixed once; each step writes into them (a FixValue per step cost more than the
+        # rest of the step together: 0.19 -> 0.07 ms); GetMutableData() is what tells the
+        # context that the value changed
+        self._inputs = {name: self.controller.GetInputPort(name).FixValue(c, value)
+                        for name, value in (("finger_state", np.zeros(2 * NUM_JOINTS)),
+                                            ("gamma_s", [0.0]),
+                                            ("f_d", [self.s.controller.f_d]))}
         self.port.Eval(c)
         self.full.Eval(c)
 
@@ -91,9 +95,9 @@ class DigitalController:
         self.sample = self.encoder.next_sample(x, self.sample)
         gamma = gamma_at(self.s.controller.gamma, t + self.timing.compute_delay)
         c = self.context
-        self.controller.GetInputPort("finger_state").FixValue(c, self.sample)
-        self.controller.GetInputPort("gamma_s").FixValue(c, [gamma])
-        self.controller.GetInputPort("f_d").FixValue(c, [self.s.controller.f_d])
+        for name, value in (("finger_state", self.sample), ("gamma_s", [gamma]),
+                            ("f_d", [self.s.controller.f_d])):
+            self._inputs[name].GetMutableData().get_mutable_value().SetFromVector(value)
         u = np.array(self.port.Eval(c), float)
         # the full eq. (11) for the log: the port's own where it is the full one, else
         # (torque_without_damping) less k_v q̇ of the same sample, as the "torque" port
