@@ -1,8 +1,10 @@
-"""The package's import graph has no cycle, and importing a module leaves matplotlib alone.
+"""The package's imports flow one way, and importing a module leaves matplotlib alone.
 
 Every `import` and `from ... import` of a drake_pinch module counts as an edge, wherever it
-stands: a function-local import only defers a circle to run time, it is still one in the design
-(data flows one way: scenario → backends/sim → result → metrics → figures → reproduce/cli).
+stands: a function-local import only defers a circle to run time, it is still one in the design.
+Data flows one way (docs/design.md): the scenario → the model → the plants and the simulation →
+the reports → the figures → the runners → the CLI. `LAYERS` names each module's layer; a module
+imports only from its own layer or those before it, and no layer holds a circle.
 """
 
 import ast
@@ -105,6 +107,53 @@ def test_no_import_circle():
     # The two circles this design removed: Result computes no summary, figures load nothing.
     assert "drake_pinch.metrics" not in g["drake_pinch.result"]
     assert "drake_pinch.reproduce" not in g["drake_pinch.paper_figures"]
+
+
+#: The layers, first to last (a module's layer: the longest matching prefix; every module has one).
+LAYERS = {
+    # the scenario: its schema, typed loading, the setter, the checks, the plant registry
+    "scenario": ("text", "chain", "profiles", "schema", "fields", "typed_yaml", "validation",
+                 "scenario", "backends", "backends.hydroelastic_config",
+                 "backends.rolling_config", "backends.prototype_config"),
+    # the model: fingers, γ_s, the controller, the digital loop, starts, model files, Result,
+    # and the rules over samples
+    "model": ("kinematics", "drive", "progress", "cli_options", "gamma", "models", "initial",
+              "controller", "digital", "result", "settle", "sweep.task"),
+    # the plants and the simulation (the diagram, its harnesses, Meshcat)
+    "plants": ("backends.", "sim", "visualize"),
+    # the reports on a Result
+    "reports": ("metrics", "hold"),
+    # figures of results
+    "figures": ("paper_figures", "quicklook"),
+    # what runs scenarios: sweeps and their studies, the reproductions, the live view, the hand
+    "runners": ("sweep", "studies", "reproduce", "reproduce7", "view", "hardware"),
+    # the command line and the package's front door
+    "cli": ("cli", "drake_pinch"),
+}
+
+
+def layer_of(module: str) -> int:
+    name = module.removeprefix("drake_pinch.") if module != "drake_pinch" else module
+    best, rank = "", None
+    for i, prefixes in enumerate(LAYERS.values()):
+        for p in prefixes:
+            hit = name == p or name.startswith(p if p.endswith(".") else p + ".")
+            if hit and len(p) > len(best):
+                best, rank = p, i
+    assert rank is not None, f"{module} has no layer in test_imports.LAYERS"
+    return rank
+
+
+def test_imports_flow_one_way():
+    g = import_graph()
+    names = list(LAYERS)
+    back = [f"{a} ({names[layer_of(a)]}) imports {b} ({names[layer_of(b)]})"
+            for a in sorted(g) for b in sorted(g[a]) if layer_of(b) > layer_of(a)]
+    assert not back, "\n".join(back)
+    # the diagram does not depend on the reports (a run's observer is passed in)
+    assert layer_of("drake_pinch.sim") < layer_of("drake_pinch.metrics")
+    # and the check can fail: a plant importing the reports is a backward edge
+    assert layer_of("drake_pinch.metrics") > layer_of("drake_pinch.backends.rolling")
 
 
 def test_importing_modules_sets_no_matplotlib_backend():

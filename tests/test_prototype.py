@@ -4,14 +4,14 @@ digital loop, and held grasps of the cube and the sphere under gravity (Simulato
 import numpy as np
 import pytest
 
-from drake_pinch.metrics import summarize
-from drake_pinch.proto_models import (
+from drake_pinch.backends.proto_models import (
     finger_sdf,
     object_sdf,
     prototype_sources,
     shipped_files,
     tip_vtk,
 )
+from drake_pinch.metrics import summarize
 from drake_pinch.scenario import ScenarioError, load_scenario, parse_scenario
 from drake_pinch.sim import build_diagram, make_simulator
 

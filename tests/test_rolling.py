@@ -20,11 +20,11 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
 
 from drake_pinch.backends import Sources
+from drake_pinch.backends.lyapunov import ENERGY_FIELDS
 from drake_pinch.backends.rolling import RollingBackend, RollingPinchPlant
 from drake_pinch.controller import PinchController
 from drake_pinch.initial import solve_initial_state
 from drake_pinch.kinematics import finger_models
-from drake_pinch.lyapunov import ENERGY_FIELDS
 from drake_pinch.scenario import Scenario
 
 V, W_INTEGRAL, RESIDUAL, BALANCE = (ENERGY_FIELDS.index(n) for n in
@@ -182,7 +182,7 @@ def test_equilibrium(case):
 def test_plant_terms_and_monitor():
     """The plant's energy_terms hold K = ½ ẋᵀ M_s ẋ and Δẋ_i; the plant reads no controller
     parameter (its only input is the torque); the monitor's W is k_v |q̇|² + ξ Σ Δẋ_i²."""
-    from drake_pinch.lyapunov import LyapunovMonitor
+    from drake_pinch.backends.lyapunov import LyapunovMonitor
 
     s = _scenario("halfdisk", [0.004, -0.004])
     plant = RollingPinchPlant(s)

@@ -126,10 +126,10 @@ def derivative_cost(s, duration: float = 1.0, scheme: str = "auto") -> None:
     plant's, controller's and monitor's shares are their Python callbacks timed in place (the
     compiled kernels they call included, nested callbacks excluded); "framework" is the rest
     (Drake's integrator, ports, cache, loggers, the run monitor) per derivative."""
+    from drake_pinch.backends.lyapunov import LyapunovMonitor
     from drake_pinch.backends.rolling import RollingPinchPlant
     from drake_pinch.chain import JIT
     from drake_pinch.controller import PinchController
-    from drake_pinch.lyapunov import LyapunovMonitor
     from drake_pinch.sim import build_diagram, make_simulator
 
     s = scenario_variant(s, {"simulation.duration": duration,

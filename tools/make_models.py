@@ -3,8 +3,8 @@
 Usage: python tools/make_models.py
 """
 
+from drake_pinch.backends.proto_models import write_shipped_prototype
 from drake_pinch.models import write_shipped_models
-from drake_pinch.proto_models import write_shipped_prototype
 
 if __name__ == "__main__":
     for path in write_shipped_models() + write_shipped_prototype():

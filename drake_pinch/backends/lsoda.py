@@ -48,8 +48,8 @@ from ..controller import PinchController, controller_torques
 from ..gamma import gamma_kernel, gamma_params
 from ..initial import solve_initial_state
 from ..kinematics import finger_models
-from ..lyapunov import ENERGY_SIZE, LyapunovMonitor, damping_power, energy_kernel
 from ..result import Result
+from .lyapunov import ENERGY_SIZE, LyapunovMonitor, damping_power, energy_kernel
 from .rolling_model import _evaluate_kernel, model_arrays, rolling_kernel, static_normal_forces
 
 #: The state of the closed loop: the plant's 19 and the monitor's 1.

@@ -1,8 +1,8 @@
 """Section 7's prototype hand in 3-D: a discrete (SAP) MultibodyPlant with gravity, two 4-DOF
 fingers with compliant-hydroelastic silicone tips and a free (6-DOF) rigid-hydroelastic object.
 
-The fingers and objects come from ``models/prototype/`` (drake_pinch.proto_models, which holds
-the readings of Tables III and V). The grasp-plane frame {P} is placed in the world by
+The fingers and objects come from ``models/prototype/`` (backends.proto_models, which holds the
+readings of Tables III and V). The grasp-plane frame {P} is placed in the world by
 ``hand.position`` / ``hand.rpy_deg`` (default: the plane horizontal, gravity along -z of {P};
 the reasons are in drake_pinch.scenario.Hand); finger 1's base is at the origin of {P}, finger
 2's at x = ``fingers.spacing``.
@@ -49,10 +49,10 @@ from ..drive import back_emf_damping
 from ..gamma import gamma_at
 from ..models import MODELS_DIR, PACKAGE
 from ..profiles import profile_for
-from ..proto_models import prototype_sources
 from ..settle import REST_WINDOW
 from . import CONE_SIZE, CONTACT_SIZE, SLIP_MARGIN, PlantPorts
 from .hydroelastic import HydroelasticBackend, tip_normal_forces
+from .proto_models import prototype_sources
 
 CONTACT3D_FIELDS = ("cx", "cy", "cz", "nx", "ny", "nz", "Fx", "Fy", "Fz")
 CONTACT3D_SIZE = len(CONTACT3D_FIELDS)

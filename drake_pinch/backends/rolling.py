@@ -19,7 +19,7 @@ entries of (5) and (10) are the opposite of the printed ones:
     D_i3 = [-n_iᵀ, -n_iᵀ p̂_oci] = [-n_iᵀ, t_iᵀ p_oci].
 The force on the object from tip i is n_i f_i + t_i λ_i. The law (7) is used as printed (f_i is
 not clamped at 0), so the Lyapunov balance (32)-(33), V(t) + ∫W dt = V(0) for a constant γ_s, holds
-exactly; drake_pinch.lyapunov.LyapunovMonitor watches it (RollingBackend.add_observers adds it).
+exactly; backends.lyapunov.LyapunovMonitor watches it (RollingBackend.add_observers adds it).
 A tip whose centre leaves the object's r-neighbourhood (Δx_i ≤ 0) has neither force nor constraint.
 
 Finger dynamics M_i(q), C_i(q, q̇)q̇ are the closed-form planar-chain expressions of
@@ -53,11 +53,11 @@ from pydrake.common.value import Value
 from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
 from ..chain import chain_coefficients, finger_dynamics
-from ..lyapunov import ENERGY_FIELDS, ENERGY_SIZE, PLANT_TERMS, LyapunovMonitor
 from ..scenario import FAST_SCHEME, LSODA_SCHEME, Scenario
 from . import CONTACT_SIZE, Backend, PlantPorts, Sources
 from .drawing import add_drawing
 from .integrators import SchemeSwitch, configure_simulator
+from .lyapunov import ENERGY_FIELDS, ENERGY_SIZE, PLANT_TERMS, LyapunovMonitor
 from .rolling_model import (  # noqa: F401 (the kernels, also importable from here)
     _CONTACTS,
     _N_X,

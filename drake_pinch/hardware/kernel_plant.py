@@ -26,11 +26,11 @@ import math
 import numpy as np
 
 from ..backends.lsoda import _C_END, _G_END, _P_END, N_STATE, _finger_state, _Kernels
+from ..backends.lyapunov import ENERGY_SIZE, damping_power, energy_kernel
 from ..backends.rolling_model import _evaluate_kernel, rolling_kernel, static_normal_forces
 from ..chain import njit
 from ..gamma import gamma_kernel
 from ..initial import solve_initial_state
-from ..lyapunov import ENERGY_SIZE, damping_power, energy_kernel
 
 #: The longest Runge-Kutta step (s): 4 steps (16 derivatives, ~0.1 ms of wall time) per 1 ms
 #: period. Against the diagram at accuracy 1e-8 (lockstep, paper-parallel, 0.3 s of its

@@ -2,7 +2,7 @@
 # Psomopoulou et al. (Robotica 2018), Section 7: two 4-DOF fingers (Table III), silicone tips
 # r = 0.015 m, f_d = 1 N, k_v = 0.008 N m s/rad, joint 1 held by a PD (0.9, 0.008), gravity on,
 # a 1 kHz loop on 0.0167 deg encoders and motors saturating at 0.257 N m x 5.4 (Table IV).
-# Readings of Tables III-V: drake_pinch/proto_models.py and docs/section7.md.
+# Readings of Tables III-V: drake_pinch/backends/proto_models.py and docs/section7.md.
 name: proto-sphere
 description: "Section 7: the prototype hand holding the styrene-foam sphere (Table V), Fig. 20"
 simulation:

@@ -33,10 +33,10 @@ import math
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from .backends import CONTACT_FIELDS, CONTACT_SIZE
-from .chain import njit, tip_kinematics
-from .initial import finger_models
-from .scenario import Scenario
+from ..chain import njit, tip_kinematics
+from ..initial import finger_models
+from ..scenario import Scenario
+from . import CONTACT_FIELDS, CONTACT_SIZE
 
 ENERGY_FIELDS = ("V", "W", "W_integral", "residual", "V_plus_W_integral", "kinetic", "grip",
                  "orientation", "tips")
