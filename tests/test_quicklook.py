@@ -19,7 +19,9 @@ def test_quicklook_panels_show_the_run(case, tmp_path):
     lines = {ln.get_label(): ln for ln in forces.get_lines()}
     np.testing.assert_array_equal(lines["$f_{c1}$"].get_xdata(), r.t[live])
     np.testing.assert_array_equal(lines["$f_{c2}$"].get_ydata(), ser.f_c[live, 1])
-    assert list(lines["$f_d$"].get_ydata()) == [r.scenario.controller.f_d] * 2
+    # f_d as its source port gave it (logged): here the scenario's constant 4 N
+    np.testing.assert_array_equal(lines["$f_d$"].get_ydata(), r.f_d)
+    assert np.all(r.f_d == r.scenario.controller.f_d)
     lines = {ln.get_label(): ln for ln in angles.get_lines()}
     np.testing.assert_allclose(lines[r"$\phi_2-\phi_1$"].get_ydata(), np.degrees(ser.rel))
     # The run ends with φ2 - φ1 = γ_s (parallel faces, Remark 3).
