@@ -22,30 +22,27 @@ def positive_int(text: str) -> int:
     return value
 
 
-def realtime_rate(text: str) -> float:
-    """> 0, or 0 for 'as fast as possible' (Drake's Simulator: a target rate of 0 means no
-    pacing), finite."""
+def _nonnegative(text: str, what: str) -> float:
+    """float(text) when it is finite and >= 0, else ArgumentTypeError("must be WHAT, got ...")."""
     try:
         value = float(text)
     except ValueError:
         value = math.nan
     if not (math.isfinite(value) and value >= 0):
-        raise argparse.ArgumentTypeError(
-            f"must be a finite number > 0 (simulated seconds per wall-clock second), or 0 for "
-            f"as fast as possible; got {text!r}")
+        raise argparse.ArgumentTypeError(f"must be {what}; got {text!r}")
     return value
+
+
+def realtime_rate(text: str) -> float:
+    """> 0, or 0 for 'as fast as possible' (Drake's Simulator: a target rate of 0 means no
+    pacing), finite."""
+    return _nonnegative(text, "a finite number > 0 (simulated seconds per wall-clock second), "
+                              "or 0 for as fast as possible")
 
 
 def nonnegative_seconds(text: str) -> float:
     """A finite number of seconds >= 0."""
-    try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
-    if not (math.isfinite(value) and value >= 0):
-        raise argparse.ArgumentTypeError(f"must be a finite number of seconds >= 0, got "
-                                         f"{text!r}")
-    return value
+    return _nonnegative(text, "a finite number of seconds >= 0")
 
 
 def port(text: str) -> int:

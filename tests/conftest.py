@@ -57,6 +57,22 @@ def no_run(monkeypatch):
     return _Ran  # what a test expects where the run is meant to start
 
 
+def cli_err(capsys, argv) -> tuple[int, str]:
+    """`drake-pinch ARGV` in this process: (exit code, what it wrote on stderr)."""
+    from drake_pinch.cli import main
+
+    code = main(argv)
+    return code, capsys.readouterr().err
+
+
+def one_line_exit_2(code: int, err: str, expected: str) -> None:
+    """Bad input's contract: exit 2 and one readable line on stderr that says `expected`."""
+    assert code == 2, err
+    assert expected in err, err
+    assert "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1, err
+
+
 def alive(pid: int) -> bool:
     """Whether process pid still runs (a zombie does not count)."""
     try:

@@ -7,6 +7,7 @@ import json
 import math
 
 import pytest
+from conftest import cli_err, one_line_exit_2
 from pydrake.common.yaml import yaml_dump_typed
 from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.systems.analysis import SimulatorConfig
@@ -47,19 +48,6 @@ def test_yaml_round_trip(preset):
     assert back == s
 
 
-def _main(capsys, argv):
-    code = main(argv)
-    cap = capsys.readouterr()
-    return code, cap.err
-
-
-def _one_line_exit_2(code, err, expected):
-    assert code == 2, err
-    assert expected in err, err
-    assert "Traceback" not in err
-    assert len(err.strip().splitlines()) == 1, err
-
-
 @pytest.mark.parametrize("yaml_text, expected", [
     ("controller: {gamma: {kind: transition, t0: .nan}}",
      "controller.gamma.t0 must be a finite number, got nan"),
@@ -80,16 +68,16 @@ def _one_line_exit_2(code, err, expected):
 def test_every_number_must_be_finite(tmp_path, capsys, no_run, yaml_text, expected):
     path = tmp_path / "bad.yaml"
     path.write_text(yaml_text + "\n")
-    code, err = _main(capsys, ["run", str(path), "--out", str(tmp_path / "o")])
-    _one_line_exit_2(code, err, expected)
+    code, err = cli_err(capsys, ["run", str(path), "--out", str(tmp_path / "o")])
+    one_line_exit_2(code, err, expected)
     assert "unreachable" not in err
 
 
 def test_non_finite_command_line_values(tmp_path, capsys, no_run):
     for option in ("--duration", "--time-step", "--gamma-deg"):
-        code, err = _main(capsys, ["run", "paper-parallel", option, "nan", "--out",
+        code, err = cli_err(capsys, ["run", "paper-parallel", option, "nan", "--out",
                                    str(tmp_path / "o")])
-        _one_line_exit_2(code, err, "must be a finite number, got nan")
+        one_line_exit_2(code, err, "must be a finite number, got nan")
 
 
 @pytest.mark.parametrize("yaml_text, expected", [
@@ -101,8 +89,8 @@ def test_non_finite_command_line_values(tmp_path, capsys, no_run):
 def test_duplicate_keys_are_an_error(tmp_path, capsys, no_run, yaml_text, expected):
     path = tmp_path / "dup.yaml"
     path.write_text(yaml_text)
-    code, err = _main(capsys, ["run", str(path), "--out", str(tmp_path / "o")])
-    _one_line_exit_2(code, err, expected)
+    code, err = cli_err(capsys, ["run", str(path), "--out", str(tmp_path / "o")])
+    one_line_exit_2(code, err, expected)
     assert f"file '{path}'" in err
 
 
@@ -128,8 +116,8 @@ def test_wrong_type_names_the_field_path_and_the_type(tmp_path, capsys, no_run, 
                                                       expected):
     path = tmp_path / "bad.yaml"
     path.write_text(yaml_text + "\n")
-    code, err = _main(capsys, ["run", str(path), "--out", str(tmp_path / "o")])
-    _one_line_exit_2(code, err, expected)
+    code, err = cli_err(capsys, ["run", str(path), "--out", str(tmp_path / "o")])
+    one_line_exit_2(code, err, expected)
 
 
 def test_numbers_written_as_yaml_strings_are_still_numbers(tmp_path):
@@ -170,8 +158,8 @@ def test_embedded_drake_config_structs_are_walked_too():
 def test_encoding_error_names_the_file(tmp_path, capsys, no_run):
     path = tmp_path / "latin1.yaml"
     path.write_bytes("name: caf\xe9\n".encode("latin-1"))
-    code, err = _main(capsys, ["run", str(path), "--out", str(tmp_path / "o")])
-    _one_line_exit_2(code, err, f"file '{path}' is not UTF-8 text: byte 0xe9 at offset 9")
+    code, err = cli_err(capsys, ["run", str(path), "--out", str(tmp_path / "o")])
+    one_line_exit_2(code, err, f"file '{path}' is not UTF-8 text: byte 0xe9 at offset 9")
 
 
 @pytest.mark.parametrize("yaml_text, expected", [
@@ -186,17 +174,17 @@ def test_encoding_error_names_the_file(tmp_path, capsys, no_run):
 def test_absurd_cost_is_refused_unless_forced(tmp_path, capsys, no_run, yaml_text, expected):
     path = tmp_path / "costly.yaml"
     path.write_text(yaml_text + "\n")
-    code, err = _main(capsys, ["run", str(path), "--out", str(tmp_path / "o")])
-    _one_line_exit_2(code, err, expected)
+    code, err = cli_err(capsys, ["run", str(path), "--out", str(tmp_path / "o")])
+    one_line_exit_2(code, err, expected)
     assert "--force" in err
     load_scenario(path, force=True)  # --force lets it through (not run here: it is absurd)
     assert not (tmp_path / "o").exists()  # refused before anything was written
 
 
 def test_cost_bounds_apply_after_the_command_line_overrides(tmp_path, capsys, no_run):
-    code, err = _main(capsys, ["run", "paper-parallel", "--duration", "1e6", "--time-step",
+    code, err = cli_err(capsys, ["run", "paper-parallel", "--duration", "1e6", "--time-step",
                                "1e-5", "--out", str(tmp_path / "o")])
-    _one_line_exit_2(code, err, "1e+11 plant steps")
+    one_line_exit_2(code, err, "1e+11 plant steps")
     with pytest.raises(no_run):  # forced: validation passes and the run starts
         main(["run", "paper-parallel", "--duration", "1e6", "--time-step", "1e-5", "--force",
               "--out", str(tmp_path / "o"), "--debug"])

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import cli_err, one_line_exit_2
 
 import drake_pinch.models as models
 from drake_pinch import metrics
@@ -27,19 +28,6 @@ from drake_pinch.scenario import load_scenario
 from drake_pinch.text import printable, safe_folder_name
 
 ROOT = os.geteuid() == 0
-
-
-def _main(capsys, argv):
-    code = main(argv)
-    cap = capsys.readouterr()
-    return code, cap.err
-
-
-def _one_line_exit_2(code, err, expected):
-    assert code == 2, err
-    assert expected in err, err
-    assert "Traceback" not in err
-    assert len(err.strip().splitlines()) == 1, err
 
 
 def _cli_unprivileged(args, cwd):
@@ -157,18 +145,18 @@ def test_out_that_is_a_file(tmp_path, capsys, no_run):
     f = tmp_path / "file"
     f.write_text("x")
     for argv in (["run", "paper-parallel", "--out", str(f)], ["reproduce", "--out", str(f)]):
-        code, err = _main(capsys, argv)
-        _one_line_exit_2(code, err, f"--out '{f}' is a file, not a folder")
+        code, err = cli_err(capsys, argv)
+        one_line_exit_2(code, err, f"--out '{f}' is a file, not a folder")
     assert f.read_text() == "x"
 
 
 def test_html_a_folder_or_unwritable(tmp_path, capsys, no_run, locked):
-    code, err = _main(capsys, ["run", "paper-parallel", "--html", str(tmp_path),
+    code, err = cli_err(capsys, ["run", "paper-parallel", "--html", str(tmp_path),
                                "--out", str(tmp_path / "o")])
-    _one_line_exit_2(code, err, f"argument --html: '{tmp_path}' is a folder")
-    code, err = _main(capsys, ["run", "paper-parallel", "--html",
+    one_line_exit_2(code, err, f"argument --html: '{tmp_path}' is a folder")
+    code, err = cli_err(capsys, ["run", "paper-parallel", "--html",
                                str(tmp_path / "nowhere" / "r.html")])
-    _one_line_exit_2(code, err, "does not exist")
+    one_line_exit_2(code, err, "does not exist")
     p = _cli_unprivileged(["run", "paper-parallel", "--html", str(locked / "r.html"),
                            "--out", str(tmp_path / "o")], tmp_path)
     assert p.returncode == 2 and "argument --html" in p.stderr and "not writable" in p.stderr
@@ -184,8 +172,8 @@ def _unprivileged_port_start() -> int:
 
 def test_port_out_of_range(capsys, no_run):
     for port in ("70000", "0", "-1", "http"):
-        code, err = _main(capsys, ["view", "paper-parallel", "--port", port])
-        _one_line_exit_2(code, err, "argument --port: must be a port number in 1-65535")
+        code, err = cli_err(capsys, ["view", "paper-parallel", "--port", port])
+        one_line_exit_2(code, err, "argument --port: must be a port number in 1-65535")
 
 
 @pytest.mark.skipif(_unprivileged_port_start() <= 80,
@@ -204,15 +192,15 @@ def test_port_in_use(capsys, no_run):
         busy.bind(("127.0.0.1", 0))
         busy.listen()
         port = busy.getsockname()[1]
-        code, err = _main(capsys, ["view", "paper-parallel", "--port", str(port)])
-    _one_line_exit_2(code, err, f"port {port} cannot be opened on localhost: Address already "
+        code, err = cli_err(capsys, ["view", "paper-parallel", "--port", str(port)])
+    one_line_exit_2(code, err, f"port {port} cannot be opened on localhost: Address already "
                                 "in use")
 
 
 def test_realtime_rate(capsys, no_run):
     for rate in ("-1", "nan", "inf", "fast"):
-        code, err = _main(capsys, ["view", "paper-parallel", "--realtime-rate", rate])
-        _one_line_exit_2(code, err, "argument --realtime-rate: must be a finite number > 0")
+        code, err = cli_err(capsys, ["view", "paper-parallel", "--realtime-rate", rate])
+        one_line_exit_2(code, err, "argument --realtime-rate: must be a finite number > 0")
     # 0 is kept and documented: Drake's Simulator paces nothing at a target rate of 0
     args = build_parser().parse_args(["view", "paper-parallel", "--realtime-rate", "0"])
     assert args.realtime_rate == 0.0
@@ -222,19 +210,19 @@ def test_realtime_rate(capsys, no_run):
 
 def test_reproduce_jobs_and_only(tmp_path, capsys, no_run):
     for jobs in ("0", "-2", "two"):
-        code, err = _main(capsys, ["reproduce", "--jobs", jobs, "--out", str(tmp_path)])
-        _one_line_exit_2(code, err, "argument --jobs: must be a whole number >= 1")
+        code, err = cli_err(capsys, ["reproduce", "--jobs", jobs, "--out", str(tmp_path)])
+        one_line_exit_2(code, err, "argument --jobs: must be a whole number >= 1")
     # item 8: --only takes whole names ('disk' would also have picked the half-disk cases)
-    code, err = _main(capsys, ["reproduce", "--only", "disk", "--out", str(tmp_path / "r")])
-    _one_line_exit_2(code, err, "--only: no case named 'disk'; the cases are parallel-gamma0")
+    code, err = cli_err(capsys, ["reproduce", "--only", "disk", "--out", str(tmp_path / "r")])
+    one_line_exit_2(code, err, "--only: no case named 'disk'; the cases are parallel-gamma0")
     assert "halfdisk-transition-rolling" in err
 
 
 def test_argparse_errors_are_one_line(capsys):
-    code, err = _main(capsys, ["run", "paper-parallel", "--no-such-option"])
-    _one_line_exit_2(code, err, "drake-pinch: error: unrecognized arguments: --no-such-option")
-    code, err = _main(capsys, ["run"])
-    _one_line_exit_2(code, err, "the following arguments are required: scenario")
+    code, err = cli_err(capsys, ["run", "paper-parallel", "--no-such-option"])
+    one_line_exit_2(code, err, "drake-pinch: error: unrecognized arguments: --no-such-option")
+    code, err = cli_err(capsys, ["run"])
+    one_line_exit_2(code, err, "the following arguments are required: scenario")
 
 
 # --- item 6: corrupt, truncated or wrong-shaped results ---------------------------------------
@@ -286,8 +274,8 @@ def test_summary_of_a_damaged_result(tmp_path, capsys, saved, damage, file, expe
     with pytest.raises(ResultFileError) as e:
         metrics.load_summary(d)
     assert e.value.path == d / file
-    code, err = _main(capsys, ["summary", str(d)])
-    _one_line_exit_2(code, err, f"{d / file}: {expected}")
+    code, err = cli_err(capsys, ["summary", str(d)])
+    one_line_exit_2(code, err, f"{d / file}: {expected}")
 
 
 def test_summary_of_an_intact_result(capsys, saved):

@@ -88,6 +88,15 @@ def _finger_state(y, fs):
 
 
 @njit
+def state_row(y, fs, xo):
+    """The finger_state (12) and object_state (6) rows of the plant's state y."""
+    _finger_state(y, fs)
+    for j in range(3):
+        xo[j] = y[6 + j]
+        xo[3 + j] = y[15 + j]
+
+
+@njit
 def closed_loop_rhs(t, y, A, lines, arcs, dy):
     """dy = f(t, y) of the closed loop (module docstring) at the state y (N_STATE), for the
     parameters A (_Kernels.A) and the profile's FastProfile arrays."""
@@ -108,10 +117,7 @@ def sample_rows(T, Y, A, lines, arcs, Q, fs, xo, u, gamma, contacts, energy):
     f_d, k_v = A[_G_END], A[_G_END + 1]
     for i in range(len(T)):
         y = Y[i]
-        _finger_state(y, fs[i])
-        for j in range(3):
-            xo[i, j] = y[6 + j]
-            xo[i, 3 + j] = y[15 + j]
+        state_row(y, fs[i], xo[i])
         g = gamma_kernel(T[i], A[_C_END:_G_END])
         gamma[i] = g
         controller_torques(fs[i], g, f_d, A[_P_END:_C_END], k_v, u[i])

@@ -25,7 +25,15 @@ import math
 
 import numpy as np
 
-from ..backends.lsoda import _C_END, _G_END, _P_END, N_STATE, _finger_state, _Kernels
+from ..backends.lsoda import (
+    _C_END,
+    _G_END,
+    _P_END,
+    N_STATE,
+    _finger_state,
+    _Kernels,
+    state_row,
+)
 from ..backends.lyapunov import ENERGY_SIZE, damping_power, energy_kernel
 from ..backends.rolling_model import _evaluate_kernel, rolling_kernel, static_normal_forces
 from ..chain import njit
@@ -89,10 +97,7 @@ def hand_rows(T, Y, U, kvh, A, lines, arcs, Q, fs, xo, tau, gamma, contacts, ene
     f_d = A[_G_END]
     for i in range(len(T)):
         y = Y[i]
-        _finger_state(y, fs[i])
-        for j in range(3):
-            xo[i, j] = y[6 + j]
-            xo[i, 3 + j] = y[15 + j]
+        state_row(y, fs[i], xo[i])
         for j in range(6):
             ua[j] = U[i, j] - kvh * fs[i, 6 + j]
             tau[i, j] = ua[j]
