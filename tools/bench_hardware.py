@@ -3,7 +3,7 @@
 Usage: python tools/bench_hardware.py [--scenario paper-parallel] [--backend rolling]
                                       [--gamma-deg 90] [--duration 3] [--period 0.001]
                                       [--damping hand] [--accuracy 1e-3] [--scheme S]
-                                      [--fixed-step] [--out DIR]
+                                      [--fixed-step] [--fifo PRIORITY] [--out DIR]
 
 Runs `drake-pinch hil --mode realtime` without the one-diagram reference and prints what the
 hand measured: the share of periods whose command arrived by the period's boundary (the 1 kHz
@@ -13,7 +13,9 @@ machine may be shared: compare figures taken at similar load only). The rolling 
 steps the compiled kernels (docs/hardware.md, "The hand's plant") under the default
 integration_scheme lsoda; --scheme auto (or another Drake scheme) makes it the diagram, whose
 integrator --accuracy sets (default 1e-3 here: 9 derivative evaluations per 1 ms period), and
---fixed-step steps that scheme at the period without error control.
+--fixed-step steps that scheme at the period without error control. --fifo runs both processes
+under the real-time scheduler (docs/hardware.md, "Timing"): what a real hand's control loop
+does on Linux.
 """
 
 import argparse
@@ -40,8 +42,18 @@ def main() -> None:
                     "plant (default the scenario's; e.g. runge_kutta2)")
     ap.add_argument("--fixed-step", action="store_true",
                     help="no error control: the scheme steps at max_step_size = the period")
+    ap.add_argument("--fifo", type=int, metavar="PRIORITY",
+                    help="run hand and controller under SCHED_FIFO at PRIORITY (1-99), as "
+                         "`chrt -f PRIORITY` does (root or CAP_SYS_NICE)")
     ap.add_argument("--out", help="keep the run here (default a temporary folder)")
     a = ap.parse_args()
+    if a.fifo is not None:
+        try:  # inherited by the two processes hil starts
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(a.fifo))
+        except (OSError, ValueError) as e:
+            why = f"it needs root or CAP_SYS_NICE and a priority in 1-99 ({e})"
+            raise SystemExit(f"bench_hardware: --fifo {a.fifo}: no SCHED_FIFO here: {why}") \
+                from None
     s = scenario_variant(load_scenario(a.scenario), {
         "simulation.backend": a.backend, "simulation.duration": a.duration,
         "simulation.progress": False, "controller.gamma.kind": "constant",
@@ -62,7 +74,9 @@ def main() -> None:
     print(f"{a.scenario} on {a.backend}, gamma_s = {a.gamma_deg:g} deg, {a.duration:g} s, "
           f"T = {timing.period * 1e3:g} ms, damping by {a.damping}, hand's plant: "
           f"{c['hand'].get('plant', '?')} (scheme {s.simulation.simulator.integration_scheme}"
-          f", accuracy {a.accuracy:g}), {c['url']}")
+          f", accuracy {a.accuracy:g}), "
+          f"{f'SCHED_FIFO {a.fifo}' if a.fifo is not None else 'default scheduling'}, "
+          f"{c['url']}")
     print(format_realtime(h).strip())
     print(f"hand: {h['periods']} periods in {h['wall_s']:.2f} s wall "
           f"({h['sim_time_s'] / h['wall_s']:.3f}x real time); controller: "
