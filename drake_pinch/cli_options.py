@@ -22,27 +22,27 @@ def positive_int(text: str) -> int:
     return value
 
 
-def _nonnegative(text: str, what: str) -> float:
-    """float(text) when it is finite and >= 0, else ArgumentTypeError("must be WHAT, got ...")."""
+def _nonnegative(text: str, message: str) -> float:
+    """float(text) when it is finite and >= 0, else ArgumentTypeError(f"{message} {text!r}")."""
     try:
         value = float(text)
     except ValueError:
         value = math.nan
     if not (math.isfinite(value) and value >= 0):
-        raise argparse.ArgumentTypeError(f"must be {what}; got {text!r}")
+        raise argparse.ArgumentTypeError(f"{message} {text!r}")
     return value
 
 
 def realtime_rate(text: str) -> float:
     """> 0, or 0 for 'as fast as possible' (Drake's Simulator: a target rate of 0 means no
     pacing), finite."""
-    return _nonnegative(text, "a finite number > 0 (simulated seconds per wall-clock second), "
-                              "or 0 for as fast as possible")
+    return _nonnegative(text, "must be a finite number > 0 (simulated seconds per wall-clock "
+                              "second), or 0 for as fast as possible; got")
 
 
 def nonnegative_seconds(text: str) -> float:
     """A finite number of seconds >= 0."""
-    return _nonnegative(text, "a finite number of seconds >= 0")
+    return _nonnegative(text, "must be a finite number of seconds >= 0, got")
 
 
 def port(text: str) -> int:

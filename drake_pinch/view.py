@@ -108,7 +108,7 @@ def run_view(scenario: Scenario, meshcat, max_time: float | None = None,
         keep_controls: leave the sliders and buttons in Meshcat when the view ends.
         log: where status lines go (None: nowhere).
     """
-    from .sim import build_diagram, make_simulator
+    from .sim import StopRequest, _signals_interrupt, build_diagram, make_simulator
 
     s = scenario
 
@@ -135,43 +135,52 @@ def run_view(scenario: Scenario, meshcat, max_time: float | None = None,
         stops = meshcat.GetButtonClicks(STOP_BUTTON)
         resets_seen = meshcat.GetButtonClicks(RESET_BUTTON)
         resets, failed, reason = 0, False, None
+        # Ctrl-C, SIGTERM and SIGHUP only set `stop` (sim._signals_interrupt), checked between
+        # chunks: an interrupt raised inside a LeafSystem callback can come back from AdvanceTo
+        # as another error, which the loop takes for a failed simulation and waits on (a second
+        # Ctrl-C raises at once).
+        stop = StopRequest()
         try:
-            while reason is None:
-                if meshcat.GetButtonClicks(STOP_BUTTON) > stops:
-                    reason = "stopped"
-                    break
-                clicks = meshcat.GetButtonClicks(RESET_BUTTON)
-                if clicks > resets_seen:
-                    resets_seen = clicks
-                    resets += 1
-                    failed = False
-                    reset()
-                    say("reset to the initial state")
-                t = context.get_time()
-                if max_time is not None and t >= max_time - 1e-12:
-                    reason = "max_time"
-                    break
-                if failed:
-                    if max_time is not None:
-                        reason = "diverged"
+            with _signals_interrupt(stop):
+                while reason is None:
+                    if stop.signum is not None:
+                        reason = "interrupted"
                         break
-                    time.sleep(0.05)  # wait for Reset or Stop
-                    continue
-                target = t + chunk if max_time is None else min(t + chunk, max_time)
-                try:
-                    simulator.AdvanceTo(target)
-                    x = pd.ports.finger_state.Eval(
-                        pd.ports.finger_state.get_system().GetMyContextFromRoot(context))
-                    if not np.all(np.isfinite(x)):
-                        raise RuntimeError("the state became NaN/inf")
-                except RuntimeError as e:
-                    first = str(e).strip().splitlines()[0] if str(e).strip() else "failed"
-                    say(f"the simulation stopped at t = {context.get_time():.3f} s: {first}. "
-                        "Press Reset to start again, or Stop.")
-                    failed = True
-                    continue
-                if on_step is not None and on_step(pd, context):
-                    reason = "on_step"
+                    if meshcat.GetButtonClicks(STOP_BUTTON) > stops:
+                        reason = "stopped"
+                        break
+                    clicks = meshcat.GetButtonClicks(RESET_BUTTON)
+                    if clicks > resets_seen:
+                        resets_seen = clicks
+                        resets += 1
+                        failed = False
+                        reset()
+                        say("reset to the initial state")
+                    t = context.get_time()
+                    if max_time is not None and t >= max_time - 1e-12:
+                        reason = "max_time"
+                        break
+                    if failed:
+                        if max_time is not None:
+                            reason = "diverged"
+                            break
+                        time.sleep(0.05)  # wait for Reset or Stop
+                        continue
+                    target = t + chunk if max_time is None else min(t + chunk, max_time)
+                    try:
+                        simulator.AdvanceTo(target)
+                        x = pd.ports.finger_state.Eval(
+                            pd.ports.finger_state.get_system().GetMyContextFromRoot(context))
+                        if not np.all(np.isfinite(x)):
+                            raise RuntimeError("the state became NaN/inf")
+                    except RuntimeError as e:
+                        first = str(e).strip().splitlines()[0] if str(e).strip() else "failed"
+                        say(f"the simulation stopped at t = {context.get_time():.3f} s: {first}. "
+                            "Press Reset to start again, or Stop.")
+                        failed = True
+                        continue
+                    if on_step is not None and on_step(pd, context):
+                        reason = "on_step"
         except KeyboardInterrupt:
             reason = "interrupted"
         return ViewOutcome(reason, context.get_time(), resets, pd, simulator)
