@@ -73,6 +73,17 @@ def one_line_exit_2(code: int, err: str, expected: str) -> None:
     assert len(err.strip().splitlines()) == 1, err
 
 
+def default_signals() -> None:
+    """For Popen(preexec_fn=...): in the child before exec, the default dispositions of SIGINT,
+    SIGTERM and SIGHUP, whatever this test process (or its own parent) set: an ignored signal
+    stays ignored across exec, and a shell ignores SIGINT in what it starts in the background
+    (`bash .ci/run &`), where a Ctrl-C test would then wait for an exit that never comes."""
+    import signal
+
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, signal.SIG_DFL)
+
+
 def alive(pid: int) -> bool:
     """Whether process pid still runs (a zombie does not count)."""
     try:

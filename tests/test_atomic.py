@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 import pytest
-from conftest import alive
+from conftest import alive, default_signals
 
 from drake_pinch import metrics
 from drake_pinch.result import Result, file_sha256
@@ -122,19 +122,12 @@ def test_summary_json_pairs_with_its_result_npz(case, tmp_path):
     assert metrics.load_summary(a)["scenario"] == "paper-trapezoid"
 
 
-def _default_signals():
-    """In the child before exec: the default dispositions, whatever this test process (or its
-    own parent) set (an ignored signal stays ignored across exec)."""
-    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
-        signal.signal(sig, signal.SIG_DFL)
-
-
 def _run_until_started(tmp_path, duration: str):
     out = tmp_path / "run"
     p = subprocess.Popen(
         [sys.executable, "-m", "drake_pinch.cli", "run", "paper-parallel", "--duration",
          duration, "--out", str(out)], stderr=subprocess.PIPE, stdout=subprocess.PIPE,
-        text=True, env={**os.environ, "MPLBACKEND": "Agg"}, preexec_fn=_default_signals)
+        text=True, env={**os.environ, "MPLBACKEND": "Agg"}, preexec_fn=default_signals)
     lines = []
     for line in p.stderr:  # the first progress bar line: the simulator is advancing
         lines.append(line)
@@ -190,7 +183,7 @@ def test_sigterm_stops_reproduce_and_its_workers(tmp_path):
         [sys.executable, "-m", "drake_pinch.cli", "reproduce", "--backend", "rolling",
          "--only", "trapezoid-gamma45-rolling", "--jobs", "1", "--out", str(tmp_path / "r")],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-        env={**os.environ, "MPLBACKEND": "Agg"}, preexec_fn=_default_signals)
+        env={**os.environ, "MPLBACKEND": "Agg"}, preexec_fn=default_signals)
     deadline = time.monotonic() + 120
     workers = set()
     while not workers and time.monotonic() < deadline and p.poll() is None:

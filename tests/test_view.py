@@ -8,6 +8,7 @@ import time
 
 import numpy as np
 import pytest
+from conftest import default_signals
 
 from drake_pinch.scenario import load_scenario
 from drake_pinch.view import FD_SLIDER, GAMMA_SLIDER, relative_orientation, run_view
@@ -96,7 +97,8 @@ def test_meshcat_listens_on_localhost_only(meshcat):
 
 def test_view_cli_exits_0_on_ctrl_c():
     p = subprocess.Popen([sys.executable, "-m", "drake_pinch.cli", "view", "paper-parallel"],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         preexec_fn=default_signals)
     try:
         line = p.stdout.readline()  # printed once the Meshcat server is up
         assert "http://localhost:" in line, line
