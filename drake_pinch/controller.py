@@ -7,8 +7,8 @@ import math
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from .fingers.chain import njit, tip_kinematics
-from .fingers.kinematics import FingerKinematics
+from .chain import njit, tip_kinematics
+from .kinematics import FingerKinematics
 
 
 class PinchController(LeafSystem):

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .fingers.kinematics import finger_models
+from .kinematics import finger_models
 from .result import Result
 
 

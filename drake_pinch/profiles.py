@@ -14,7 +14,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .fingers.chain import njit
+from .chain import njit
 
 
 @dataclass(frozen=True)

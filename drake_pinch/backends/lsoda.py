@@ -43,11 +43,11 @@ import time
 import numpy as np
 from scipy.integrate import LSODA
 
+from ..chain import njit
 from ..controller import PinchController, controller_torques
-from ..fingers.chain import njit
-from ..fingers.kinematics import finger_models
 from ..gamma import gamma_kernel, gamma_params
 from ..initial import solve_initial_state
+from ..kinematics import finger_models
 from ..result import Result
 from .lyapunov import ENERGY_SIZE, LyapunovMonitor, damping_power, energy_kernel
 from .rolling_model import _evaluate_kernel, model_arrays, rolling_kernel, static_normal_forces

@@ -33,7 +33,7 @@ import math
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from ..fingers.chain import njit, tip_kinematics
+from ..chain import njit, tip_kinematics
 from ..initial import finger_models
 from ..scenario import Scenario
 from . import CONTACT_FIELDS, CONTACT_SIZE

@@ -36,7 +36,7 @@ from ..backends.lsoda import (
 )
 from ..backends.lyapunov import ENERGY_SIZE, damping_power, energy_kernel
 from ..backends.rolling_model import _evaluate_kernel, rolling_kernel, static_normal_forces
-from ..fingers.chain import njit
+from ..chain import njit
 from ..gamma import gamma_kernel
 from ..initial import solve_initial_state
 
