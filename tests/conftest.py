@@ -84,6 +84,29 @@ def default_signals() -> None:
         signal.signal(sig, signal.SIG_DFL)
 
 
+def descendants(pid: int) -> set[int]:
+    """The live (not zombie) descendants of `pid`: children, theirs, ... (Linux /proc)."""
+    import os
+
+    parents = {}
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as fh:
+                    fields = fh.read().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if fields[0] != "Z":
+                parents[int(entry)] = int(fields[1])
+    out, todo = set(), [pid]
+    while todo:
+        p = todo.pop()
+        kids = {c for c, pp in parents.items() if pp == p}
+        out |= kids
+        todo += kids
+    return out
+
+
 def alive(pid: int) -> bool:
     """Whether process pid still runs (a zombie does not count)."""
     try:

@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 import pytest
-from conftest import alive, default_signals
+from conftest import alive, default_signals, descendants
 
 from drake_pinch import metrics
 from drake_pinch.result import Result, file_sha256
@@ -159,21 +159,6 @@ def test_a_signal_ends_a_run_as_ctrl_c_does(tmp_path, sig):
     assert np.all(np.isfinite(result.finger_state))
 
 
-def _children(pid: int) -> set[int]:
-    """The live processes whose parent is `pid` (Linux /proc)."""
-    out = set()
-    for entry in os.listdir("/proc"):
-        if entry.isdigit():
-            try:
-                with open(f"/proc/{entry}/stat") as fh:
-                    fields = fh.read().rsplit(")", 1)[1].split()
-            except OSError:
-                continue
-            if int(fields[1]) == pid and fields[0] != "Z":
-                out.add(int(entry))
-    return out
-
-
 @pytest.mark.skipif(not os.path.isdir("/proc"), reason="reads the process table from /proc")
 def test_sigterm_stops_reproduce_and_its_workers(tmp_path):
     """reproduce runs its cases in worker processes: SIGTERM stops it as Ctrl-C does (exit 3)
@@ -188,10 +173,10 @@ def test_sigterm_stops_reproduce_and_its_workers(tmp_path):
     workers = set()
     while not workers and time.monotonic() < deadline and p.poll() is None:
         time.sleep(0.2)
-        workers = _children(p.pid)
+        workers = descendants(p.pid)
     assert workers, "reproduce started no worker"
     time.sleep(1.0)  # the worker is importing pydrake or running the case
-    workers = _children(p.pid) | workers
+    workers = descendants(p.pid) | workers
     p.send_signal(signal.SIGTERM)
     _, stderr = p.communicate(timeout=60)
     assert p.returncode == 3, stderr

@@ -18,7 +18,7 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import alive
+from conftest import alive, descendants
 
 import drake_pinch.sweep as sweep_module
 import drake_pinch.sweep.table as table_module
@@ -73,27 +73,6 @@ def _wait(pred, proc=None, timeout=120.0, what="the condition"):
             raise AssertionError(f"the process ended before {what}: {proc.stderr.read()}")
         assert time.monotonic() - t0 < timeout, f"no {what} after {timeout} s"
         time.sleep(0.1)
-
-
-def _children(pid: int) -> set[int]:
-    """The live descendants of `pid` (Linux /proc)."""
-    parents = {}
-    for entry in os.listdir("/proc"):
-        if entry.isdigit():
-            try:
-                with open(f"/proc/{entry}/stat") as fh:
-                    fields = fh.read().rsplit(")", 1)[1].split()
-            except OSError:
-                continue
-            if fields[0] != "Z":
-                parents[int(entry)] = int(fields[1])
-    out, todo = set(), [pid]
-    while todo:
-        p = todo.pop()
-        kids = {c for c, pp in parents.items() if pp == p}
-        out |= kids
-        todo += kids
-    return out
 
 
 # --- SPEC files loaded as safely and strictly as scenarios ------------------------------------
@@ -320,9 +299,9 @@ def test_sigkill_of_a_sweep_leaves_no_worker_and_the_lock_free(tmp_path):
     out = tmp_path / "out"
     proc = _cli("sweep", spec, "--jobs", "2", "--out", str(out),
                 start_new_session=True)
-    _wait(lambda: len(_children(proc.pid)) >= 2, proc, what="two workers")
+    _wait(lambda: len(descendants(proc.pid)) >= 2, proc, what="two workers")
     time.sleep(3.0)  # the workers import pydrake and start their runs
-    workers = _children(proc.pid)
+    workers = descendants(proc.pid)
     proc.send_signal(signal.SIGKILL)  # the sweep only: its workers are on their own
     proc.wait()
     deadline = time.monotonic() + 5.0
@@ -343,9 +322,9 @@ def test_a_killed_pool_worker_is_exit_3_not_a_row(tmp_path):
     spec = _spec(tmp_path, duration=30.0, values="[0, 10]")
     out = tmp_path / "out"
     proc = _cli("sweep", spec, "--jobs", "1", "--out", str(out))
-    _wait(lambda: len(_children(proc.pid)) >= 1, proc, what="a worker")
+    _wait(lambda: len(descendants(proc.pid)) >= 1, proc, what="a worker")
     time.sleep(4.0)  # the worker imports pydrake and starts its run
-    for w in _children(proc.pid):
+    for w in descendants(proc.pid):
         with open(f"/proc/{w}/cmdline", "rb") as fh:
             if b"resource_tracker" not in fh.read():
                 os.kill(w, signal.SIGKILL)
@@ -371,7 +350,7 @@ def test_sigterm_of_a_sweep_of_generated_models_leaves_no_model_folder(tmp_path)
         stderr=subprocess.PIPE, text=True)
     _wait(lambda: any(p.name.startswith("drake_pinch_models_") for p in tmp.iterdir()), proc,
           what="a model folder")
-    workers = _children(proc.pid)
+    workers = descendants(proc.pid)
     time.sleep(2.0)
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=60)

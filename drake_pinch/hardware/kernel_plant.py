@@ -39,6 +39,7 @@ from ..backends.rolling_model import _evaluate_kernel, rolling_kernel, static_no
 from ..chain import njit
 from ..gamma import gamma_kernel
 from ..initial import solve_initial_state
+from ..sim import GAP_GRACE_S
 
 #: The longest Runge-Kutta step (s): 4 steps (16 derivatives, ~0.1 ms of wall time) per 1 ms
 #: period. Against the diagram at accuracy 1e-8 (lockstep, paper-parallel, 0.3 s of its
@@ -154,11 +155,9 @@ class KernelPlant:
             self._T[self.rows], self._Y[self.rows], self._U[self.rows] = self.time, self.y, self.u
             self.rows += 1
 
-    def advance_to(self, t: float) -> str | None:
-        """Steps to t at the held torque; None, or why the run must end there (sim.py's
-        checks, at each boundary and at t)."""
-        from ..sim import GAP_GRACE_S
-
+    def advance_to(self, t: float) -> tuple[str, float, str] | None:
+        """Steps to t at the held torque; None, or (status, its time, message) where the run
+        must end (sim.py's checks, at each boundary and at t)."""
         while self.time < t - 1e-12:
             boundary = (self.k + 1) * self.T
             end = min(t, boundary)
@@ -168,7 +167,8 @@ class KernelPlant:
             at_boundary = end >= boundary - 1e-12
             self.time = boundary if at_boundary else end
             if not np.all(np.isfinite(gaps)):
-                return f"the state became NaN/inf at t = {self.time:.4f} s"
+                return ("diverged", self.time,
+                        f"the state became NaN/inf at t = {self.time:.4f} s")
             if at_boundary:
                 self.k += 1
                 self.boundary_state = self.state()
@@ -180,7 +180,8 @@ class KernelPlant:
             self.gap_since = self.time if self.gap_since is None else self.gap_since
             if self.time - self.gap_since >= GAP_GRACE_S - 1e-12:
                 which = " and ".join(f"tip {i + 1}" for i in off)
-                return f"{which} lost contact with the object at t = {self.gap_since:.4f} s"
+                return ("grasp_lost", self.gap_since,
+                        f"{which} lost contact with the object at t = {self.gap_since:.4f} s")
         return None
 
     def _rows(self, n: int) -> dict:

@@ -132,6 +132,10 @@ class StandIn:
         fs = self.pd.ports.finger_state
         self._fs_context = fs.get_system().GetMyContextFromRoot(self.context)
         self.damping = self.s.controller.k_v if damping == "hand" else 0.0
+        self._link()
+
+    def _link(self) -> None:
+        """The link's state before a run: no command yet, no status sent, the watchdog armed."""
         self.inbox: list[tuple[float, bytes]] = []
         self._status = b""
         self.u = np.zeros(NUM_JOINTS)
@@ -386,10 +390,7 @@ class KernelStandIn(StandIn):
         self.plant = KernelPlant(scenario, timing.period, self.damping)
         self.init = self.plant.init
         self.monitor = _Status()
-        self.inbox: list[tuple[float, bytes]] = []
-        self._status = b""
-        self.u = np.zeros(NUM_JOINTS)
-        self.tripped_at: float | None = None
+        self._link()
 
     def state(self) -> np.ndarray:
         return self.plant.state()
@@ -399,12 +400,10 @@ class KernelStandIn(StandIn):
         self.plant.apply(self.u)
 
     def advance(self, t: float) -> bool:
-        why = self.plant.advance_to(t)
+        ended = self.plant.advance_to(t)
         m = self.monitor
-        if why is not None and m.status == "ok":
-            m.status = "grasp_lost" if "lost contact" in why else "diverged"
-            m.status_time = self.plant.gap_since if m.status == "grasp_lost" else self._now()
-            m.message = why
+        if ended is not None and m.status == "ok":
+            m.status, m.status_time, m.message = ended
         return m.status == "ok" and m.stop.signum is None
 
     def sampled(self) -> np.ndarray:
