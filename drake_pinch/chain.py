@@ -7,10 +7,10 @@ L = ½ Σ_ab μ_ab cos(θ_a - θ_b) θ̇_a θ̇_b (:func:`chain_coefficients`), 
 lower-triangular matrix of ones, and C(q, q̇)q̇ follows from the sin(θ_a - θ_b) terms. A test checks
 M and C against MultibodyPlant.CalcMassMatrix / CalcBiasTerm on models/fingers/finger.sdf.
 
-The functions here are compiled with numba (`njit`, cached on disk, `JIT` says whether it is in
-use): the rolling plant's derivative kernel and the controller's torque kernel call them, so the
-plant and the controller share one compiled forward kinematics (`tip_kinematics`; the controller
-calls it with its own finger model's constants). Without numba the same code runs as Python.
+The functions here are compiled with numba (drake_pinch.jit's `njit`, cached on disk): the
+rolling plant's derivative kernel and the controller's torque kernel call them, so the plant and
+the controller share one compiled forward kinematics (`tip_kinematics`; the controller calls it
+with its own finger model's constants). Without numba the same code runs as Python.
 """
 
 from __future__ import annotations
@@ -18,19 +18,7 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-try:  # numba compiles the hot paths; without it the same functions run as plain Python.
-    import numba
-
-    JIT = True
-
-    def njit(fn):
-        """numba.njit with an on-disk cache (the first import compiles, later ones load)."""
-        return numba.njit(cache=True, nogil=True)(fn)
-except ImportError:  # pragma: no cover - numba is a dependency; this keeps a broken install usable
-    JIT = False
-
-    def njit(fn):
-        return fn
+from .jit import njit
 
 Vec3 = tuple[float, float, float]
 Mat3 = tuple[Vec3, Vec3, Vec3]

@@ -7,7 +7,8 @@ import math
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from .chain import njit, tip_kinematics
+from .chain import tip_kinematics
+from .jit import njit
 from .kinematics import FingerKinematics
 
 

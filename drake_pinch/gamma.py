@@ -13,7 +13,7 @@ import math
 import numpy as np
 from pydrake.trajectories import PiecewisePolynomial
 
-from .chain import njit
+from .jit import njit
 from .scenario import Gamma
 
 #: The paper's γ_s: 90° until t0 = 2 s, then (π/2) e^{-10 (t - 2)} towards 0°.

@@ -14,7 +14,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .chain import njit
+from .jit import njit
 
 
 @dataclass(frozen=True)

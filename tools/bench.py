@@ -128,8 +128,8 @@ def derivative_cost(s, duration: float = 1.0, scheme: str = "auto") -> None:
     (Drake's integrator, ports, cache, loggers, the run monitor) per derivative."""
     from drake_pinch.backends.lyapunov import LyapunovMonitor
     from drake_pinch.backends.rolling import RollingPinchPlant
-    from drake_pinch.chain import JIT
     from drake_pinch.controller import PinchController
+    from drake_pinch.jit import JIT
     from drake_pinch.sim import build_diagram, make_simulator
 
     s = scenario_variant(s, {"simulation.duration": duration,

@@ -43,10 +43,10 @@ import time
 import numpy as np
 from scipy.integrate import LSODA
 
-from ..chain import njit
 from ..controller import PinchController, controller_torques
 from ..gamma import gamma_kernel, gamma_params
 from ..initial import solve_initial_state
+from ..jit import njit
 from ..kinematics import finger_models
 from ..result import Result
 from .lyapunov import ENERGY_SIZE, LyapunovMonitor, damping_power, energy_kernel

@@ -33,8 +33,9 @@ import math
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from ..chain import njit, tip_kinematics
+from ..chain import tip_kinematics
 from ..initial import finger_models
+from ..jit import njit
 from ..scenario import Scenario
 from . import CONTACT_FIELDS, CONTACT_SIZE
 

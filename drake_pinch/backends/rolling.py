@@ -25,7 +25,7 @@ A tip whose centre leaves the object's r-neighbourhood (Δx_i ≤ 0) has neither
 Finger dynamics M_i(q), C_i(q, q̇)q̇ are the closed-form planar-chain expressions of
 drake_pinch.chain; the contact geometry is the profile's FastProfile query. Per derivative this
 system does a few hundred float operations and no MultibodyPlant work, in one compiled call
-(rolling_kernel, numba; plain Python where numba is missing, see chain.JIT) that writes into the
+(rolling_kernel, numba; plain Python where numba is missing, see jit.JIT) that writes into the
 derivative vector; the output ports read a cache entry filled by the same kernel.
 
 Ports of the system (`RollingPinchPlant`):

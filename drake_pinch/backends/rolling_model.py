@@ -11,7 +11,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..chain import FingerDynamics, chain_coefficients, finger_dynamics, mat_vec, njit
+from ..chain import FingerDynamics, chain_coefficients, finger_dynamics, mat_vec
+from ..jit import njit
 from ..profiles import moment_of_inertia, nearest_point, profile_for
 
 #: Baumgarte rate κ (1/s) of the velocity-level rolling constraint, d/dt(Aᵀẋ) = -κ Aᵀẋ.
@@ -59,7 +60,7 @@ class Evaluation(NamedTuple):
 
 
 # ----------------------------------------------------------------------------------------------
-# The model, compiled (drake_pinch.chain.njit). One call of rolling_kernel evaluates everything
+# The model, compiled (drake_pinch.jit.njit). One call of rolling_kernel evaluates everything
 # the plant's ports need at a state and torque: [ẋ (18) | contacts (14) | energy_terms (4)].
 _N_X = 19  # [x (9), ẋ (9), E_tips]
 _XDOT, _CONTACTS, _TERMS = slice(0, 19), slice(19, 33), slice(33, 38)

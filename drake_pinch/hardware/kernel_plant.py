@@ -36,9 +36,9 @@ from ..backends.lsoda import (
 )
 from ..backends.lyapunov import ENERGY_SIZE, damping_power, energy_kernel
 from ..backends.rolling_model import _evaluate_kernel, rolling_kernel, static_normal_forces
-from ..chain import njit
 from ..gamma import gamma_kernel
 from ..initial import solve_initial_state
+from ..jit import njit
 from ..sim import GAP_GRACE_S
 
 #: The longest Runge-Kutta step (s): 4 steps (16 derivatives, ~0.1 ms of wall time) per 1 ms
