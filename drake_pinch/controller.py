@@ -7,9 +7,9 @@ import math
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from .chain import tip_kinematics
+from .fingers.chain import tip_kinematics
+from .fingers.kinematics import FingerKinematics
 from .jit import njit
-from .kinematics import FingerKinematics
 
 
 class PinchController(LeafSystem):

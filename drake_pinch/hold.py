@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .kinematics import finger_models
+from .fingers.kinematics import finger_models
 from .result import Result
 
 

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .kinematics import finger_models
+from .fingers.kinematics import finger_models
 from .profiles import profile_for
 from .scenario import Scenario, ScenarioError
 

@@ -26,8 +26,8 @@ from pathlib import Path
 import numpy as np
 
 from .backends import CONTACT_SIZE, backend_class
+from .fingers.kinematics import finger_models
 from .hold import final_extras
-from .kinematics import finger_models
 from .result import RESULT_FILE, Result, ResultFileError, file_sha256, write_atomic
 from .settle import (
     REST_PREFIX,

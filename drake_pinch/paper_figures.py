@@ -16,7 +16,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Ellipse, Polygon
 
 from .backends import backend_class
-from .kinematics import finger_models
+from .fingers.kinematics import finger_models
 from .metrics import Series, series
 from .profiles import profile_for
 from .result import Result

@@ -19,9 +19,9 @@ from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, Tr
 from .backends import CONTACT_SIZE, Backend, PlantPorts, Sources, make_backend
 from .controller import PinchController
 from .digital import add_digital_loop, add_driver_damping
+from .fingers.kinematics import finger_models
 from .gamma import gamma_trajectory
 from .initial import InitialState, solve_initial_state
-from .kinematics import finger_models
 from .result import Result
 from .scenario import Scenario
 

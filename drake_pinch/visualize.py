@@ -52,7 +52,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import LeafSystem
 
 from .backends import CONTACT_SIZE, PlantPorts
-from .kinematics import finger_models
+from .fingers.kinematics import finger_models
 from .scenario import Scenario
 
 PREFIX = "pinch"  # PinchScene's Meshcat path, under /drake

@@ -134,8 +134,8 @@ def test_scene_drawn_through_the_drawing_scene_graph(tmp_path):
 
     from drake_pinch.backends import CONTACT_SIZE, PlantPorts
     from drake_pinch.backends.drawing import add_drawing
+    from drake_pinch.fingers.kinematics import finger_models
     from drake_pinch.initial import pose_for_depths
-    from drake_pinch.kinematics import finger_models
     from drake_pinch.profiles import profile_for
     from drake_pinch.visualize import add_visualization
 

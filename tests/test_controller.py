@@ -4,7 +4,7 @@ differences, and shown to read nothing but the fingers' joint state."""
 import numpy as np
 
 from drake_pinch.controller import PinchController
-from drake_pinch.kinematics import finger_models
+from drake_pinch.fingers.kinematics import finger_models
 from drake_pinch.scenario import Scenario, load_scenario
 from drake_pinch.sim import build_diagram, initial_state
 

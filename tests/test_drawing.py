@@ -5,8 +5,8 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import DiagramBuilder
 
 from drake_pinch.backends.rolling import RollingPinchPlant
+from drake_pinch.fingers.kinematics import finger_models
 from drake_pinch.initial import pose_for_depths
-from drake_pinch.kinematics import finger_models
 from drake_pinch.scenario import load_scenario, scenario_variant
 from drake_pinch.sim import build_diagram
 

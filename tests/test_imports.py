@@ -112,13 +112,13 @@ def test_no_import_circle():
 #: The layers, first to last (a module's layer: the longest matching prefix; every module has one).
 LAYERS = {
     # the scenario: its schema, typed loading, the setter, the checks, the plant registry
-    "scenario": ("text", "chain", "profiles", "schema", "fields", "typed_yaml", "validation",
-                 "scenario", "backends", "backends.hydroelastic_config",
+    "scenario": ("text", "jit", "fingers", "fingers.chain", "profiles", "schema", "fields",
+                 "typed_yaml", "validation", "scenario", "backends", "backends.hydroelastic_config",
                  "backends.rolling_config", "backends.prototype_config"),
-    # the model: fingers, γ_s, the controller, the digital loop, starts, model files, Result,
-    # and the rules over samples
-    "model": ("kinematics", "drive", "progress", "cli_options", "gamma", "models", "initial",
-              "controller", "digital", "result", "settle", "sweep.task"),
+    # the model: the fingers' kinematics, γ_s, the controller, the digital loop, starts, model
+    # files, Result, and the rules over samples
+    "model": ("fingers.kinematics", "drive", "progress", "cli_options", "gamma", "models",
+              "initial", "controller", "digital", "result", "settle", "sweep.task"),
     # the plants and the simulation (the diagram, its harnesses, Meshcat)
     "plants": ("backends.", "sim", "visualize"),
     # the reports on a Result

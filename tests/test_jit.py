@@ -19,7 +19,7 @@ PACKAGE = Path(drake_pinch.__file__).parent
 
 # The controller's torque kernel (controller.py) at one state, compiled (loaded from the cache
 # when one is there) and as Python (calling the chain's compiled forward kinematics of this
-# process): equal unless the cache served machine code of an older chain.py.
+# process): equal unless the cache served machine code of an older fingers/chain.py.
 PROBE = textwrap.dedent("""
     import json
     import numpy as np
@@ -46,7 +46,7 @@ def _probe(root: Path):
 
 def test_a_kernel_follows_the_module_it_calls(tmp_path):
     """numba's own cache checks only the file of the function it loads: after an edit to
-    chain.py the controller's kernel (controller.py, unchanged) would load the machine code
+    fingers/chain.py the controller's kernel (controller.py, unchanged) would load the machine code
     compiled against the old chain. Under drake_pinch.jit the edit compiles afresh."""
     root = tmp_path / "tree"
     shutil.copytree(PACKAGE, root / "drake_pinch",
@@ -59,7 +59,7 @@ def test_a_kernel_follows_the_module_it_calls(tmp_path):
 
     # Lengthen the distal link by half in the chain's forward kinematics (x only): the two tips
     # move by different amounts, so the contact line and eq. (11)'s torques turn.
-    chain = root / "drake_pinch" / "chain.py"
+    chain = root / "drake_pinch" / "fingers" / "chain.py"
     text = chain.read_text()
     old = "px = bx + L1 * c1 + L2 * c2 + L3 * c3\n"
     assert text.count(old) == 1

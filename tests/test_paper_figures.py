@@ -6,7 +6,7 @@ import pytest
 from matplotlib.patches import Circle, Ellipse, Polygon
 
 from drake_pinch import paper_figures as pf
-from drake_pinch.kinematics import finger_models
+from drake_pinch.fingers.kinematics import finger_models
 from drake_pinch.metrics import series
 
 pytestmark = pytest.mark.slow  # 5 s hydroelastic runs (shared with test_acceptance)

@@ -23,8 +23,8 @@ from drake_pinch.backends import Sources
 from drake_pinch.backends.lyapunov import ENERGY_FIELDS
 from drake_pinch.backends.rolling import RollingBackend, RollingPinchPlant
 from drake_pinch.controller import PinchController
+from drake_pinch.fingers.kinematics import finger_models
 from drake_pinch.initial import solve_initial_state
-from drake_pinch.kinematics import finger_models
 from drake_pinch.scenario import Scenario
 
 V, W_INTEGRAL, RESIDUAL, BALANCE = (ENERGY_FIELDS.index(n) for n in

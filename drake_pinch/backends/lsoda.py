@@ -44,10 +44,10 @@ import numpy as np
 from scipy.integrate import LSODA
 
 from ..controller import PinchController, controller_torques
+from ..fingers.kinematics import finger_models
 from ..gamma import gamma_kernel, gamma_params
 from ..initial import solve_initial_state
 from ..jit import njit
-from ..kinematics import finger_models
 from ..result import Result
 from .lyapunov import ENERGY_SIZE, LyapunovMonitor, damping_power, energy_kernel
 from .rolling_model import _evaluate_kernel, model_arrays, rolling_kernel, static_normal_forces

@@ -33,7 +33,7 @@ import math
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from ..chain import tip_kinematics
+from ..fingers.chain import tip_kinematics
 from ..initial import finger_models
 from ..jit import njit
 from ..scenario import Scenario

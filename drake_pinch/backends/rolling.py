@@ -23,8 +23,8 @@ exactly; backends.lyapunov.LyapunovMonitor watches it (RollingBackend.add_observ
 A tip whose centre leaves the object's r-neighbourhood (Δx_i ≤ 0) has neither force nor constraint.
 
 Finger dynamics M_i(q), C_i(q, q̇)q̇ are the closed-form planar-chain expressions of
-drake_pinch.chain; the contact geometry is the profile's FastProfile query. Per derivative this
-system does a few hundred float operations and no MultibodyPlant work, in one compiled call
+drake_pinch.fingers.chain; the contact geometry is the profile's FastProfile query. Per derivative
+this system does a few hundred float operations and no MultibodyPlant work, in one compiled call
 (rolling_kernel, numba; plain Python where numba is missing, see jit.JIT) that writes into the
 derivative vector; the output ports read a cache entry filled by the same kernel.
 
@@ -52,7 +52,7 @@ import numpy as np
 from pydrake.common.value import Value
 from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
-from ..chain import chain_coefficients, finger_dynamics
+from ..fingers.chain import chain_coefficients, finger_dynamics
 from ..scenario import FAST_SCHEME, LSODA_SCHEME, Scenario
 from . import CONTACT_SIZE, Backend, PlantPorts, Sources
 from .drawing import add_drawing

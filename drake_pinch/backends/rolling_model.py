@@ -11,7 +11,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..chain import FingerDynamics, chain_coefficients, finger_dynamics, mat_vec
+from ..fingers.chain import FingerDynamics, chain_coefficients, finger_dynamics, mat_vec
 from ..jit import njit
 from ..profiles import moment_of_inertia, nearest_point, profile_for
 

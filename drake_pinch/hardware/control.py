@@ -29,8 +29,8 @@ import numpy as np
 
 from ..controller import PinchController
 from ..digital import EncoderSampler
+from ..fingers.kinematics import finger_models
 from ..gamma import gamma_at
-from ..kinematics import finger_models
 from ..result import write_atomic
 from ..scenario import Scenario
 from .interface import (

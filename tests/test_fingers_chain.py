@@ -1,4 +1,4 @@
-"""The closed-form planar-chain dynamics (drake_pinch.chain) against Drake's MultibodyPlant.
+"""The closed-form planar-chain dynamics (drake_pinch.fingers.chain) against Drake's MultibodyPlant.
 
 The energy balance of the rolling model cannot catch a wrong M(q) that is self-consistent, so M
 and C(q, q̇)q̇ are compared with MultibodyPlant.CalcMassMatrix / CalcBiasTerm for the finger the
@@ -14,7 +14,7 @@ import pytest
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 
-from drake_pinch.chain import chain_coefficients, finger_dynamics, tip_kinematics
+from drake_pinch.fingers.chain import chain_coefficients, finger_dynamics, tip_kinematics
 from drake_pinch.initial import finger_models
 from drake_pinch.scenario import Scenario
 
@@ -80,7 +80,7 @@ def test_tip_kinematics_match_finger_kinematics():
 def test_compiled_forward_kinematics_matches_finger_kinematics():
     """chain.tip_kinematics, the one compiled FK the plant's and the controller's kernels
     share, gives FingerKinematics' tip centre and link directions (any base, any lengths)."""
-    from drake_pinch.kinematics import FingerKinematics
+    from drake_pinch.fingers.kinematics import FingerKinematics
 
     rng = np.random.default_rng(9)
     for _ in range(50):

@@ -4,7 +4,7 @@ kinematics round-trips."""
 import numpy as np
 import pytest
 
-from drake_pinch.kinematics import finger_models
+from drake_pinch.fingers.kinematics import finger_models
 from drake_pinch.scenario import Scenario
 
 RNG = np.random.default_rng(7)
