@@ -47,7 +47,12 @@ def back_emf_damping(scenario) -> float:
 
 
 def motor_active(scenario) -> bool:
-    return scenario.simulation.backend == "prototype" and scenario.hand.drive.motor.enabled
+    """Whether the run models the DC motors: ``hand.drive.motor.enabled`` on a plant that takes
+    the ``hand`` section (BackendConfig.three_d); the planar plants ignore it."""
+    from .backends import backend_config
+
+    return (backend_config(scenario.simulation.backend).three_d
+            and scenario.hand.drive.motor.enabled)
 
 
 class DcMotors(LeafSystem):

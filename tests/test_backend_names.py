@@ -11,6 +11,7 @@ import pytest
 from drake_pinch import (
     cli,
     cli_options,
+    drive,
     fields,
     hold,
     metrics,
@@ -49,7 +50,7 @@ def _pieces(module):
     return names, strings, prose
 
 
-MODULES = [sim, cli, cli_options, view, visualize, result, metrics, settle, hold, reproduce,
+MODULES = [sim, cli, cli_options, drive, view, visualize, result, metrics, settle, hold, reproduce,
            paper_figures, standin, scenario, fields, typed_yaml, validation]
 
 
