@@ -136,7 +136,7 @@ class RollingPinchPlant(LeafSystem):
                                      prerequisites_of_calc=evaluated)
 
     # ------------------------------------------------------------------------------------------
-    # The model (Python views of the compiled kernel, for tests and the helpers below).
+    # The model (Python views of the compiled kernel, for tests and the methods below).
     def _evaluate(self, x) -> Evaluation:
         """Kinematics, contact geometry and normal forces at the state x (18)."""
         fk1, t1, c1, fk2, t2, c2, f1, f2 = _evaluate_kernel(
@@ -186,7 +186,7 @@ class RollingPinchPlant(LeafSystem):
         return self.evaluate_all(x, np.zeros(6))[_TERMS]
 
     # ------------------------------------------------------------------------------------------
-    # Helpers for the backend contract.
+    # The backend contract.
     def deformations(self, q6, xo3) -> tuple[float, float]:
         """Δx_1, Δx_2 (m, 0 where a tip does not touch) in a pose."""
         x = list(np.concatenate([q6, xo3, np.zeros(9)]).astype(float))
