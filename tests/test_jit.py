@@ -13,8 +13,6 @@ import pytest
 import drake_pinch
 from drake_pinch import jit
 
-pytestmark = pytest.mark.skipif(not jit.JIT, reason="numba is not installed")
-
 PACKAGE = Path(drake_pinch.__file__).parent
 
 # The controller's torque kernel (controller.py) at one state, compiled (loaded from the cache
