@@ -102,7 +102,7 @@ def cmd_list(args) -> int:
 
 def cmd_run(args) -> int:
     from . import metrics
-    from .quicklook import quicklook
+    from .figures.quicklook import quicklook
     from .scenario import ScenarioError, load_scenario
     from .sim import simulate
 

@@ -105,7 +105,7 @@ def reproduce(out: Path, backends, jobs: int, html: bool = False, only=None) -> 
                          f"the cases are {', '.join(names)}")
     todo = [c for c in cases(backends) if not only or c.name in only]
     statuses = run_cases(todo, out, jobs, html)
-    from .paper_figures import write_all
+    from .figures.section6 import write_all
 
     write_all(out, load_results(out, todo))
     rows = write_tables(out, todo)
@@ -130,7 +130,7 @@ def saved_cases(out: Path, todo: list[Case]) -> list[Case]:
 
 def load_results(out: Path, todo: list[Case]) -> dict:
     """{(shape, gamma_deg or None, backend): Result} of the saved cases, each loaded once (the
-    form drake_pinch.paper_figures takes)."""
+    form drake_pinch.figures.section6 takes)."""
     from .result import Result
 
     return {(c.shape, c.gamma_deg, c.backend): Result.load(case_folder(out, c))

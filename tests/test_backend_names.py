@@ -14,7 +14,6 @@ from drake_pinch import (
     fields,
     hold,
     metrics,
-    paper_figures,
     reproduce,
     result,
     scenario,
@@ -26,6 +25,9 @@ from drake_pinch import (
     visualize,
 )
 from drake_pinch.backends import backend_names
+from drake_pinch.figures import quicklook
+from drake_pinch.figures import section6 as figures6
+from drake_pinch.figures import section7 as figures7
 from drake_pinch.hardware import standin
 
 
@@ -50,7 +52,7 @@ def _pieces(module):
 
 
 MODULES = [sim, cli, cli_options, view, visualize, result, metrics, settle, hold, reproduce,
-           paper_figures, standin, scenario, fields, typed_yaml, validation]
+           figures6, figures7, quicklook, standin, scenario, fields, typed_yaml, validation]
 
 
 @pytest.mark.parametrize("module", MODULES, ids=lambda m: m.__name__)

@@ -96,7 +96,7 @@ def test_the_graph_sees_every_kind_of_import():
     assert "drake_pinch.backends" in g["drake_pinch.backends.rolling"]  # from . import ...
     assert "drake_pinch.profiles" in g["drake_pinch.backends.rolling_model"]  # from ..profiles
     assert "drake_pinch.sim" in g["drake_pinch.cli"]  # inside a function
-    assert "drake_pinch.paper_figures" in g["drake_pinch.reproduce"]
+    assert "drake_pinch.figures.section6" in g["drake_pinch.reproduce"]
     # And the search finds a circle when there is one.
     assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
 
@@ -106,7 +106,8 @@ def test_no_import_circle():
     assert not _cycles(g), _cycles(g)
     # The two circles this design removed: Result computes no summary, figures load nothing.
     assert "drake_pinch.metrics" not in g["drake_pinch.result"]
-    assert "drake_pinch.reproduce" not in g["drake_pinch.paper_figures"]
+    assert not [(a, b) for a in g if a.startswith("drake_pinch.figures.") for b in g[a]
+                if b.startswith("drake_pinch.reproduce")]
 
 
 #: The layers, first to last (a module's layer: the longest matching prefix; every module has one).
@@ -124,7 +125,7 @@ LAYERS = {
     # the reports on a Result
     "reports": ("metrics", "hold"),
     # figures of results
-    "figures": ("paper_figures", "quicklook"),
+    "figures": ("figures",),
     # what runs scenarios: sweeps and their studies, the reproductions, the live view, the hand
     "runners": ("sweep", "studies", "reproduce", "reproduce7", "view", "hardware"),
     # the command line and the package's front door

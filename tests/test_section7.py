@@ -1,6 +1,7 @@
 """Section 7 told by one rule: the report's "at rest" statistic, its verdict and reasons in
 summary.json, `run --check`, reproduce --section 7's summary and the quick look; the start of
-`run proto-* --gamma-deg G` is reproduce's; --only; the 3-D friction cone of each tip."""
+`run proto-* --gamma-deg G` is reproduce's; --only; the 3-D friction cone of each tip (the
+figures and the Meshcat readouts: test_figures_section7.py)."""
 
 import json
 
@@ -31,8 +32,8 @@ def test_the_rest_statistic_sees_the_net_motion_not_the_encoder_jitter():
 
 @pytest.mark.slow  # one 3 s prototype run (~10 s CPU)
 def test_run_proto_cube_tells_one_verdict_and_the_3d_cone(tmp_path, capsys):
+    from drake_pinch.figures.quicklook import quicklook_figure
     from drake_pinch.metrics import summarize, verdict_reasons
-    from drake_pinch.quicklook import quicklook_figure
     from drake_pinch.reproduce7 import case_row, case_scenario, hold_report
     from drake_pinch.result import Result
 
@@ -85,8 +86,7 @@ def test_reproduce_section7_only_names_unknown_cases_in_one_line(tmp_path, capsy
 
 @pytest.mark.slow  # one 1.5 s prototype case
 def test_reproduce_section7_only_runs_just_those(tmp_path):
-    from drake_pinch.reproduce7 import figure_joint_speeds, reproduce_section7
-    from drake_pinch.result import Result
+    from drake_pinch.reproduce7 import reproduce_section7
 
     out = tmp_path / "r7"
     got = reproduce_section7(out, duration=1.5, only=["cube-0"])
@@ -96,29 +96,3 @@ def test_reproduce_section7_only_runs_just_those(tmp_path):
     assert "verdict" in header and "why" in header
     assert len([ln for ln in md if ln.startswith("| cube")]) == 1
     assert (out / "fig19_cube.png").is_file() and not (out / "fig20_sphere.png").exists()
-    # Fig. 22 of six cases is a 2 x 3 grid with one legend, not a strip.
-    r = Result.load(out / "cases" / "cube-0")
-    fig = figure_joint_speeds([r] * 6, "Fig. 22")
-    w, h = fig.get_size_inches()
-    assert len(fig.axes) == 6 and w / h < 2.0 and len(fig.legends) == 1
-
-
-@pytest.mark.slow  # 0.3 s of the prototype with Meshcat
-def test_meshcat_reads_out_each_tips_cone_margin():
-    from drake_pinch.scenario import load_scenario, scenario_variant
-    from drake_pinch.sim import build_diagram, make_simulator
-    from drake_pinch.visualize import CONE_READOUTS, start_meshcat
-
-    s = scenario_variant(load_scenario("proto-cube"), {"simulation.progress": False})
-    meshcat = start_meshcat()
-    pd = build_diagram(s, meshcat=meshcat, log=False)
-    sim, ctx, _ = make_simulator(pd, s)
-    sim.AdvanceTo(0.3)
-    pd.diagram.ForcedPublish(ctx)
-    port = pd.ports.contact_cone
-    cone = port.Eval(port.get_system().GetMyContextFromRoot(ctx))
-    for i in (1, 2):
-        assert meshcat.HasPath(f"/drake/pinch/cone/tip{i}/bar/unit")
-        margin = cone[5 * (i - 1) + 3]
-        assert 0 < margin < 1  # held, inside the cone
-        assert meshcat.GetSliderValue(CONE_READOUTS[i - 1]) == pytest.approx(margin, abs=1e-3)

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from drake_pinch.figures.quicklook import quicklook, quicklook_figure
 from drake_pinch.metrics import series
-from drake_pinch.quicklook import quicklook, quicklook_figure
 
 pytestmark = pytest.mark.slow  # a 5 s hydroelastic run (shared with test_acceptance)
 

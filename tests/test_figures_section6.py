@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from matplotlib.patches import Circle, Ellipse, Polygon
 
-from drake_pinch import paper_figures as pf
+from drake_pinch.figures import section6 as pf
 from drake_pinch.kinematics import finger_models
 from drake_pinch.metrics import series
 

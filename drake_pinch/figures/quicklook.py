@@ -12,9 +12,9 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from .metrics import series, summarize, tolerances, verdict_reasons
-from .result import Result
-from .text import printable
+from ..metrics import series, summarize, tolerances, verdict_reasons
+from ..result import Result
+from ..text import printable
 
 
 def quicklook_figure(result: Result, summary: dict | None = None) -> Figure:
@@ -77,7 +77,7 @@ def quicklook_figure(result: Result, summary: dict | None = None) -> Figure:
     if result.status != "ok" and result.status_time is not None:
         status = f"{result.status} at {result.status_time:.3f} s"
     sm = summary if summary is not None else summarize(result)
-    where = " - Section 7's prototype hand (Figs. 19-20)" if hand3d else ""
+    where = " - Section 7's 3-D hand (Figs. 19-20)" if hand3d else ""
     why = textwrap.fill(printable(verdict_reasons(sm)), 130)
     fig.suptitle(f"{printable(s.name)}: {s.object.shape}, {result.backend} backend ({status}); "
                  f"verdict: {sm.get('verdict')}{where}\n{why}", fontsize=10)
@@ -113,7 +113,7 @@ def _orientation_error_panel(a, result: Result, ser, live) -> None:
 def _cone_panel(a, result: Result) -> None:
     """|f_t| / (μ f_n) per tip over the run (the 3-D tangential force, the weight-carrying
     friction included), with the cone's edge at 1."""
-    from .backends import CONE_SIZE, SLIP_MARGIN
+    from ..backends import CONE_SIZE, SLIP_MARGIN
 
     cone = result.extras["contact_cone"]
     for i in range(2):

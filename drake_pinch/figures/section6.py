@@ -15,11 +15,11 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Ellipse, Polygon
 
-from .backends import backend_class
-from .kinematics import finger_models
-from .metrics import Series, series
-from .profiles import profile_for
-from .result import Result
+from ..backends import backend_class
+from ..kinematics import finger_models
+from ..metrics import Series, series
+from ..profiles import profile_for
+from ..result import Result
 
 SHAPES = ("parallel", "trapezoid", "halfdisk", "disk")
 GAMMAS_DEG = (90.0, 45.0, 0.0)  # the grid's columns
