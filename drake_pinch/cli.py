@@ -193,7 +193,7 @@ def cmd_summary(args) -> int:
 def cmd_reproduce(args) -> int:
     import os
 
-    from .reproduce import BACKENDS, reproduce
+    from .reproduce.section6 import BACKENDS, reproduce
 
     backends = list(BACKENDS) if args.backend == "both" else [args.backend]
     jobs = args.jobs or max(1, os.cpu_count() or 1)
@@ -203,8 +203,8 @@ def cmd_reproduce(args) -> int:
         return _fail(why)
     _stop_signals_interrupt()
     try:
-        if args.section == 7:  # Section 7's 3-D hand (drake_pinch.reproduce7)
-            from .reproduce7 import reproduce_section7
+        if args.section == 7:  # Section 7's 3-D hand (drake_pinch.reproduce.section7)
+            from .reproduce.section7 import reproduce_section7
 
             statuses = reproduce_section7(out, jobs, only=args.only)
         else:
@@ -346,7 +346,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     rp = sub.add_parser("reproduce", parents=[common],
                         help="run every Section 6 case and draw Figs. 2-16")
-    from .reproduce import BACKENDS
+    from .reproduce.section6 import BACKENDS
 
     # BACKENDS lists the planar plants of Section 6, the paper's own model last.
     rp.add_argument("--backend", choices=(*BACKENDS, "both"), default=BACKENDS[-1],

@@ -22,11 +22,11 @@ Why these numbers: H = 1 s is longer than the hydroelastic grasp takes to reach 
 plant's step noise (the fit's residual scatter is ~1e-6-1e-5° over 1 s, against tolerances of
 0.1-0.3°). T = 10 s is ten hold windows: a reported equilibrium must stand, at its measured
 rate, for ten times as long as it was watched, and about as long as the paper's model takes to
-reach its relations from its start (11-20 s, drake_pinch.reproduce). Measured (hydroelastic,
-5 s, default settings): the parallel object at γ_s = 45° turns by 1.3e-4° in T (passes,
-~750× margin); the disk at γ_s = 30° by 0.27° (fails, 2.7× over the 0.1° limit). On the rolling
-model the limit is 1e-3° in 10 s (1.7e-6 rad/s): the half-disk at γ_s = 0° reaches its relations
-at 18.5 s and then rolls on (τ ≈ 3 s) until 35.7 s.
+reach its relations from its start (11-20 s, drake_pinch.reproduce.section6). Measured
+(hydroelastic, 5 s, default settings): the parallel object at γ_s = 45° turns by 1.3e-4° in T
+(passes, ~750× margin); the disk at γ_s = 30° by 0.27° (fails, 2.7× over the 0.1° limit). On
+the rolling model the limit is 1e-3° in 10 s (1.7e-6 rad/s): the half-disk at γ_s = 0° reaches
+its relations at 18.5 s and then rolls on (τ ≈ 3 s) until 35.7 s.
 
 Joints at rest (the report's relation "joints at rest", ``rest_speed``): on a continuous plant
 with ideal sensing, the largest |q̇| of the six joints at each sample. Where the joint speeds

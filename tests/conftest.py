@@ -45,7 +45,8 @@ def no_run(monkeypatch):
     def refuse(*args, **kwargs):
         raise _Ran("a simulation started although the input was bad")
 
-    import drake_pinch.reproduce
+    import drake_pinch.reproduce.section6
+    import drake_pinch.reproduce.section7
     import drake_pinch.sim
     import drake_pinch.view
     import drake_pinch.visualize
@@ -53,7 +54,8 @@ def no_run(monkeypatch):
     monkeypatch.setattr(drake_pinch.sim, "simulate", refuse)
     monkeypatch.setattr(drake_pinch.view, "run_view", refuse)
     monkeypatch.setattr(drake_pinch.visualize, "start_meshcat", refuse)
-    monkeypatch.setattr(drake_pinch.reproduce, "run_cases", refuse)
+    monkeypatch.setattr(drake_pinch.reproduce.section6, "run_cases", refuse)
+    monkeypatch.setattr(drake_pinch.reproduce.section7, "run_cases", refuse)
     return _Ran  # what a test expects where the run is meant to start
 
 

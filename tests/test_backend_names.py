@@ -14,7 +14,6 @@ from drake_pinch import (
     fields,
     hold,
     metrics,
-    reproduce,
     result,
     scenario,
     settle,
@@ -29,6 +28,7 @@ from drake_pinch.figures import quicklook
 from drake_pinch.figures import section6 as figures6
 from drake_pinch.figures import section7 as figures7
 from drake_pinch.hardware import standin
+from drake_pinch.reproduce import section6 as reproduce6
 
 
 def _pieces(module):
@@ -51,7 +51,7 @@ def _pieces(module):
     return names, strings, prose
 
 
-MODULES = [sim, cli, cli_options, view, visualize, result, metrics, settle, hold, reproduce,
+MODULES = [sim, cli, cli_options, view, visualize, result, metrics, settle, hold, reproduce6,
            figures6, figures7, quicklook, standin, scenario, fields, typed_yaml, validation]
 
 

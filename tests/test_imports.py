@@ -96,7 +96,7 @@ def test_the_graph_sees_every_kind_of_import():
     assert "drake_pinch.backends" in g["drake_pinch.backends.rolling"]  # from . import ...
     assert "drake_pinch.profiles" in g["drake_pinch.backends.rolling_model"]  # from ..profiles
     assert "drake_pinch.sim" in g["drake_pinch.cli"]  # inside a function
-    assert "drake_pinch.figures.section6" in g["drake_pinch.reproduce"]
+    assert "drake_pinch.figures.section6" in g["drake_pinch.reproduce.section6"]
     # And the search finds a circle when there is one.
     assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
 
@@ -127,7 +127,7 @@ LAYERS = {
     # figures of results
     "figures": ("figures",),
     # what runs scenarios: sweeps and their studies, the reproductions, the live view, the hand
-    "runners": ("sweep", "studies", "reproduce", "reproduce7", "view", "hardware"),
+    "runners": ("sweep", "studies", "reproduce", "view", "hardware"),
     # the command line and the package's front door
     "cli": ("cli", "drake_pinch"),
 }

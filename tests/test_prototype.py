@@ -148,7 +148,7 @@ def test_prototype_holds_the_object_under_gravity(preset, gamma_deg):
     """The presets as they are (gravity, 1 kHz loop, 0.0167° encoders, differenced velocities,
     saturating motors), 5 s from the non-stable start: no contact lost, the object does not
     fall, the joints come to rest, joint 1 stays where its PD holds it."""
-    from drake_pinch.reproduce7 import hold_report
+    from drake_pinch.reproduce.section7 import hold_report
 
     r = _proto_run(preset, gamma_deg, 5.0)
     h = hold_report(r)
@@ -209,7 +209,7 @@ def test_meshcat_draws_the_3d_hand_and_puts_the_overlays_in_the_grasp_plane():
 
 
 def test_case_scenarios_of_the_ablation_switch_what_they_name():
-    from drake_pinch.reproduce7 import case_scenario
+    from drake_pinch.reproduce.section7 import case_scenario
 
     full = case_scenario("sphere", 45.0, 90.0)
     assert full.controller.gamma.kind == "transition" and full.hand.gravity

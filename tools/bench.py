@@ -166,10 +166,10 @@ def derivative_cost(s, duration: float = 1.0, scheme: str = "auto") -> None:
 
 def _cases(a):
     """[(case name, scheme -> Scenario)]: the Section 6 presets on a planar backend; on the
-    prototype, Section 7's cube and sphere at γ_s = 0°, 45°, 90° (drake_pinch.reproduce7's
-    cases: the 1 kHz loop on quantised encoders, gravity on)."""
+    prototype, Section 7's cube and sphere at γ_s = 0°, 45°, 90° (the cases of
+    drake_pinch.reproduce.section7: the 1 kHz loop on quantised encoders, gravity on)."""
     if a.backend == "prototype":
-        from drake_pinch.reproduce7 import GAMMAS, OBJECTS, case_scenario
+        from drake_pinch.reproduce.section7 import GAMMAS, OBJECTS, case_scenario
 
         def proto(obj, g):
             def make(scheme):

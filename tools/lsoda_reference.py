@@ -31,7 +31,7 @@ OUT = Path(__file__).resolve().parents[1] / "tests" / "data" / "lsoda_reference.
 def reference_scenarios() -> dict:
     """{case name: Scenario}: the reproduce cases on the rolling backend and the polygons, with
     integration_scheme auto at ACCURACY."""
-    from drake_pinch.reproduce import cases, scenario_for
+    from drake_pinch.reproduce.section6 import cases, scenario_for
     from drake_pinch.scenario import load_scenario, scenario_variant
     from drake_pinch.sweep import random_convex_polygon
 

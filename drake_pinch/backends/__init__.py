@@ -169,10 +169,11 @@ class Backend(ABC):
     #: rest_window): 0, the instantaneous joint speed, where the plant's joint speeds are
     #: smooth; > 0 where they jitter (a discrete plant under gravity).
     rest_window: ClassVar[float] = 0.0
-    #: How Section 6's reproduction (drake_pinch.reproduce) runs this plant: None where it is
-    #: not one of Section 6's planar plants; else {"duration": each case's cap (s), "scheme":
-    #: the simulation.simulator.integration_scheme its cases run (None: the scenario's),
-    #: "style": its matplotlib line style in the figures (drake_pinch.paper_figures)}.
+    #: How Section 6's reproduction (drake_pinch.reproduce.section6) runs this plant: None
+    #: where it is not one of Section 6's planar plants; else {"duration": each case's cap (s),
+    #: "scheme": the simulation.simulator.integration_scheme its cases run (None: the
+    #: scenario's), "style": its matplotlib line style in the figures
+    #: (drake_pinch.figures.section6)}.
     section6: ClassVar[dict | None] = None
 
     def __init__(self, scenario):
@@ -292,8 +293,8 @@ _CONFIGS: dict[str, str] = {
 DEFAULT_BACKEND = "hydroelastic"
 
 
-#: The planar plants of Section 6 (drake_pinch.reproduce, "both"), the paper's own model last;
-#: how each runs there is its class's ``section6``.
+#: The planar plants of Section 6 (drake_pinch.reproduce.section6, "both"), the paper's own
+#: model last; how each runs there is its class's ``section6``.
 SECTION6_BACKENDS = ("hydroelastic", "rolling")
 
 

@@ -140,8 +140,8 @@ class HydroelasticBackend(Backend):
     # 0.3° on every angle relation; 0.02 N; 1e-3 rad/s.
     tolerances = {"parallel_deg": 0.1, "parallel_deg_other": 0.3, "force_N": 0.02,
                   "angle_deg": 0.2, "angle_deg_other": 0.3, "speed": 1e-3, "dx2": None}
-    # Section 6's cases (drake_pinch.reproduce): the hydroelastic tips settle within ~2 s; on
-    # them the disk at γ_s = 0° and 90° keeps rolling along its equilibrium manifold
+    # Section 6's cases (drake_pinch.reproduce.section6): the hydroelastic tips settle within
+    # ~2 s; on them the disk at γ_s = 0° and 90° keeps rolling along its equilibrium manifold
     # (5.7e-4-1e-3 rad/s at 5 s: never settles), and the half-disk at γ_s = 0° and its
     # transition end 0.42° off eq. (27) (tolerance 0.3°: never reached).
     section6 = {"duration": 5.0, "scheme": None, "style": "-"}

@@ -242,7 +242,7 @@ class RollingBackend(Backend):
     # The paper's model holds Section 4 exactly, so only integration error remains.
     tolerances = {"parallel_deg": 1e-3, "parallel_deg_other": 1e-3, "force_N": 1e-4,
                   "angle_deg": 1e-3, "angle_deg_other": 1e-3, "speed": 1e-3, "dx2": 1e-9}
-    # Section 6's cases (drake_pinch.reproduce) run on the compiled kernels under LSODA
+    # Section 6's cases (drake_pinch.reproduce.section6) run on the compiled kernels under LSODA
     # (scenario.LSODA_SCHEME, the default, stated so that a changed default does not change
     # reproduce; the settle times below were measured with "fast" and agree with lsoda's to the
     # 10 ms settle check, tests/test_lsoda.py): measured (summary.md's "settling time" / "ended

@@ -3,7 +3,7 @@
 ``figures(results)`` builds each figure as a ``matplotlib.figure.Figure`` (no pyplot, no global
 backend: importing this module leaves matplotlib's state alone); ``write_all(out, results)``
 saves them as PNG and PDF. `results` maps (shape, γ_s in degrees or None for the 90° → 0°
-transition, backend) to a Result: the caller loads each case once (drake_pinch.reproduce).
+transition, backend) to a Result: the caller loads each case once (drake_pinch.reproduce.section6).
 """
 
 from __future__ import annotations

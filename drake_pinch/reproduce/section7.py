@@ -14,10 +14,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import metrics
-from .hold import object_drop, rest_series, settled_index, tip_slip
-from .result import Result
-from .settle import REST_WINDOW, rest_window
+from .. import metrics
+from ..hold import object_drop, rest_series, settled_index, tip_slip
+from ..result import Result
+from ..settle import REST_WINDOW, rest_window
 
 
 def object_drift_speed(result: Result, window: float = 1.0) -> float | None:
@@ -90,8 +90,8 @@ def case_scenario(obj: str, gamma_from: float, gamma_to: float | None = None,
     gamma_from → gamma_to at t0 = 2 s with rate 10/s (the paper's Section 6 shape, used for
     Figs. 24-26); the start is PrototypeBackend.start_for_gamma's for γ_s(0) (10° from it).
     Variants: VARIANTS."""
-    from .backends.prototype import PrototypeBackend
-    from .scenario import load_scenario, scenario_variant, set_field, validate
+    from ..backends.prototype import PrototypeBackend
+    from ..scenario import load_scenario, scenario_variant, set_field, validate
 
     if variant not in VARIANTS:
         raise ValueError(f"unknown Section 7 variant '{variant}'; variants: {', '.join(VARIANTS)}")
@@ -126,8 +126,8 @@ def run_cases(scenarios, jobs: int = 1, out=None) -> list:
     import tempfile
     from pathlib import Path
 
-    from .progress import Progress
-    from .sweep import Task, run_tasks
+    from ..progress import Progress
+    from ..sweep import Task, run_tasks
 
     with tempfile.TemporaryDirectory(prefix="drake_pinch_s7_") as tmp:
         root = Path(out if out is not None else tmp) / "cases"
@@ -249,7 +249,7 @@ def reproduce_section7(out, jobs: int = 1, duration: float = 10.0, ablation: boo
     {case: status}."""
     from pathlib import Path
 
-    from .figures import section7 as fig7
+    from ..figures import section7 as fig7
 
     out = Path(out)
     scenarios = select_cases(case_scenarios(duration, ablation, ablation_cases,

@@ -20,7 +20,7 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-from .backends import SECTION6_BACKENDS, backend_class
+from ..backends import SECTION6_BACKENDS, backend_class
 
 OBJECTS = ("parallel", "trapezoid", "halfdisk", "disk")
 GAMMAS = (0.0, 45.0, 90.0)
@@ -50,8 +50,8 @@ def cases(backends) -> list[Case]:
 
 
 def scenario_for(case: Case):
-    from .gamma import PAPER_TRANSITION
-    from .scenario import load_scenario, scenario_variant, validate
+    from ..gamma import PAPER_TRANSITION
+    from ..scenario import load_scenario, scenario_variant, validate
 
     s = load_scenario(f"paper-{case.shape}")
     g = s.controller.gamma
@@ -73,7 +73,7 @@ def scenario_for(case: Case):
 def _task(case: Case, out: Path, html: bool):
     """The runner's task for a case: its scenario, its Result kept in OUT/cases/<case>/ (with
     a Meshcat recording when `html`)."""
-    from .sweep import Task
+    from ..sweep import Task
 
     return Task.of(scenario_for(case), case.name, keep=str(case_folder(out, case)), html=html)
 
@@ -81,8 +81,8 @@ def _task(case: Case, out: Path, html: bool):
 def run_cases(todo: list[Case], out: Path, jobs: int, html: bool = False) -> dict[str, str]:
     """Runs the cases on the runner's local pool (spawn-safe, `jobs` processes) with its
     progress bar; returns {case name: status} ("error: ..." for a case that raised)."""
-    from .progress import Progress
-    from .sweep import run_tasks
+    from ..progress import Progress
+    from ..sweep import run_tasks
 
     progress = Progress(len(todo), "  ", "cases")
     try:
@@ -105,7 +105,7 @@ def reproduce(out: Path, backends, jobs: int, html: bool = False, only=None) -> 
                          f"the cases are {', '.join(names)}")
     todo = [c for c in cases(backends) if not only or c.name in only]
     statuses = run_cases(todo, out, jobs, html)
-    from .figures.section6 import write_all
+    from ..figures.section6 import write_all
 
     write_all(out, load_results(out, todo))
     rows = write_tables(out, todo)
@@ -131,7 +131,7 @@ def saved_cases(out: Path, todo: list[Case]) -> list[Case]:
 def load_results(out: Path, todo: list[Case]) -> dict:
     """{(shape, gamma_deg or None, backend): Result} of the saved cases, each loaded once (the
     form drake_pinch.figures.section6 takes)."""
-    from .result import Result
+    from ..result import Result
 
     return {(c.shape, c.gamma_deg, c.backend): Result.load(case_folder(out, c))
             for c in saved_cases(out, todo)}
@@ -140,7 +140,7 @@ def load_results(out: Path, todo: list[Case]) -> dict:
 def write_tables(out: Path, todo: list[Case]) -> list[dict]:
     """summary.csv and summary.md from the saved cases' summaries (summary.json); returns
     the rows."""
-    from .metrics import load_summary
+    from ..metrics import load_summary
 
     rows = []
     for c in saved_cases(out, todo):

@@ -34,7 +34,7 @@ def test_the_rest_statistic_sees_the_net_motion_not_the_encoder_jitter():
 def test_run_proto_cube_tells_one_verdict_and_the_3d_cone(tmp_path, capsys):
     from drake_pinch.figures.quicklook import quicklook_figure
     from drake_pinch.metrics import summarize, verdict_reasons
-    from drake_pinch.reproduce7 import case_row, case_scenario, hold_report
+    from drake_pinch.reproduce.section7 import case_row, case_scenario, hold_report
     from drake_pinch.result import Result
 
     out = tmp_path / "cube45"
@@ -86,7 +86,7 @@ def test_reproduce_section7_only_names_unknown_cases_in_one_line(tmp_path, capsy
 
 @pytest.mark.slow  # one 1.5 s prototype case
 def test_reproduce_section7_only_runs_just_those(tmp_path):
-    from drake_pinch.reproduce7 import reproduce_section7
+    from drake_pinch.reproduce.section7 import reproduce_section7
 
     out = tmp_path / "r7"
     got = reproduce_section7(out, duration=1.5, only=["cube-0"])
