@@ -1,7 +1,8 @@
 """The 3-D hand's hold metrics: how far the object dropped and how far each tip slipped once
 the grasp settled (``final.object_drop`` and ``final.tip_slip`` of summary.json, from the
 prototype's 3-D logs in Result.extras, which result.npz keeps; None on the planar plants, which
-have no such logs)."""
+have no such logs), and how fast the object still drifts at the end (object_drift_speed).
+metrics.hold_report gathers them per case with the report's final angles."""
 
 from __future__ import annotations
 
@@ -84,6 +85,16 @@ def object_drop(result: Result, k0: int | None = None) -> float:
     g = gravity_direction(result)
     d = p[-1] - p[k0]
     return float(d @ g) if np.any(g) else float(np.linalg.norm(d))
+
+
+def object_drift_speed(result: Result, window: float = 1.0) -> float | None:
+    """Mean speed (m/s) of the object's COM in 3-D over the last `window` s: the slide of the
+    grasp along its equilibrium manifold (None without the 3-D logs)."""
+    if "object_pose_3d" not in result.extras or len(result.t) < 2:
+        return None
+    t, p = result.t, result.extras["object_pose_3d"][:, :3]
+    k = int(np.searchsorted(t, t[-1] - window))
+    return float(np.linalg.norm(p[-1] - p[k]) / (t[-1] - t[k])) if t[-1] > t[k] else None
 
 
 def tip_slip(result: Result, k0: int | None = None) -> list[float]:

@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 from pydrake.multibody.tree import default_model_instance
 
-from drake_pinch.reproduce.section7 import case_scenario, hold_report
+from drake_pinch.metrics import hold_report
+from drake_pinch.reproduce.section7 import case_scenario
 from drake_pinch.scenario import validate
 from drake_pinch.sim import build_diagram, simulate
 

@@ -148,7 +148,7 @@ def test_prototype_holds_the_object_under_gravity(preset, gamma_deg):
     """The presets as they are (gravity, 1 kHz loop, 0.0167° encoders, differenced velocities,
     saturating motors), 5 s from the non-stable start: no contact lost, the object does not
     fall, the joints come to rest, joint 1 stays where its PD holds it."""
-    from drake_pinch.reproduce.section7 import hold_report
+    from drake_pinch.metrics import hold_report
 
     r = _proto_run(preset, gamma_deg, 5.0)
     h = hold_report(r)

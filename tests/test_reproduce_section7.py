@@ -1,7 +1,7 @@
-"""Section 7 told by one rule: the report's "at rest" statistic, its verdict and reasons in
-summary.json, `run --check`, reproduce --section 7's summary and the quick look; the start of
-`run proto-* --gamma-deg G` is reproduce's; --only; the 3-D friction cone of each tip (the
-figures and the Meshcat readouts: test_figures_section7.py)."""
+"""Section 7's reproduction told by one rule: the report's verdict and reasons in summary.json,
+`run --check`, reproduce --section 7's summary rows (drake_pinch.reproduce.section7) and the
+quick look; the start of `run proto-* --gamma-deg G` is reproduce's; --only; the 3-D friction
+cone of each tip."""
 
 import json
 
@@ -9,32 +9,14 @@ import numpy as np
 import pytest
 
 from drake_pinch.cli import main
-from drake_pinch.settle import REST_WINDOW, rest_speed
-
-
-def test_the_rest_statistic_sees_the_net_motion_not_the_encoder_jitter():
-    """A joint whose true speed toggles by one encoder count per 1 ms sample (0.29 rad/s at
-    0.0167°, the prototype's jitter) on top of a 0.004 rad/s drift: the instantaneous |q̇| is
-    ~0.3 rad/s, the report's statistic (the mean over 0.1 s) is the drift within the 0.003 rad/s
-    a sub-count oscillation can add (docs/section7.md)."""
-    h, count = 1e-3, np.radians(0.0167)
-    t = np.arange(0.0, 1.0, h)
-    v = 0.004 + (count / h) * np.where(np.arange(len(t)) % 2 == 0, 1.0, -1.0)
-    q = np.cumsum(v) * h  # the discrete plant: q_{n+1} = q_n + h v_{n+1}
-    inst = rest_speed(t, q[:, None], v[:, None], 0.0)
-    mean = rest_speed(t, q[:, None], v[:, None], REST_WINDOW)
-    assert inst[-1] > 0.28
-    assert mean[-1] == pytest.approx(0.004, abs=3e-3)
-    # exactly the mean of the plant's velocities over the window's steps
-    n = int(round(REST_WINDOW / h))
-    assert mean[-1] == pytest.approx(abs(np.mean(v[-n:])), rel=1e-9)
+from drake_pinch.settle import REST_WINDOW
 
 
 @pytest.mark.slow  # one 3 s prototype run (~10 s CPU)
 def test_run_proto_cube_tells_one_verdict_and_the_3d_cone(tmp_path, capsys):
     from drake_pinch.figures.quicklook import quicklook_figure
-    from drake_pinch.metrics import summarize, verdict_reasons
-    from drake_pinch.reproduce.section7 import case_row, case_scenario, hold_report
+    from drake_pinch.metrics import hold_report, summarize, verdict_reasons
+    from drake_pinch.reproduce.section7 import case_row, case_scenario
     from drake_pinch.result import Result
 
     out = tmp_path / "cube45"

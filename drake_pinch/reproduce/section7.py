@@ -1,66 +1,19 @@
-"""Section 7 in simulation: the prototype hand's hold metrics, cases, ablation and summary.
+"""``drake-pinch reproduce --section 7``: Section 7 in simulation, the prototype hand's cases,
+ablation and summary.
 
-:func:`hold_report` gathers what a held grasp is judged on per case;
 :func:`reproduce_section7` (``drake-pinch reproduce --section 7 [--only CASE ...]``) runs cube
 and sphere × γ_s ∈ {0°, 45°, 90°}, the transitions cube 90° → 0° and sphere 45° → 90°, and the
 ablation (gravity off / ideal loop / both / joint 1's gains read at the joint), and writes
 Figs. 19-26 (drake_pinch.figures.section7) and summary.md/csv with each case's verdict by the
-report's rule.
+report's rule (each row from metrics.summarize and metrics.hold_report).
 The Section 4 quantities are those of drake_pinch.metrics, computed in the grasp plane {P}
 (the prototype's planar ports are projections onto it).
 """
 
 from __future__ import annotations
 
-import numpy as np
-
 from .. import metrics
-from ..hold import object_drop, rest_series, settled_index, tip_slip
 from ..result import Result
-from ..settle import REST_WINDOW, rest_window
-
-
-def object_drift_speed(result: Result, window: float = 1.0) -> float | None:
-    """Mean speed (m/s) of the object's COM in 3-D over the last `window` s: the slide of the
-    grasp along its equilibrium manifold (None without the 3-D logs)."""
-    if "object_pose_3d" not in result.extras or len(result.t) < 2:
-        return None
-    t, p = result.t, result.extras["object_pose_3d"][:, :3]
-    k = int(np.searchsorted(t, t[-1] - window))
-    return float(np.linalg.norm(p[-1] - p[k]) / (t[-1] - t[k])) if t[-1] > t[k] else None
-
-
-def hold_report(result: Result, summary: dict | None = None) -> dict:
-    """What a held grasp is judged on, per case (SI units, degrees in *_deg); `summary` is
-    metrics.summarize(result) when the caller has it."""
-    k0 = settled_index(result)
-    qd = result.finger_state[:, 6:12]
-    f = (summary or metrics.summarize(result)).get("final", {})
-    rel, g = f.get("relative_orientation_deg"), f.get("gamma_s_deg")
-    beta = f.get("beta_deg") or [None, None]
-    live = result.contacts[:, [0, 7]]
-    return {
-        "status": result.status,
-        "settled_time": float(result.t[k0]),
-        "object_drop": object_drop(result, k0),
-        "tip_slip": tip_slip(result, k0),
-        "min_normal_force_after_0.1s": float(np.min(live[result.t >= 0.1])),
-        # the report's rest statistic at the end (drake_pinch.settle.rest_speed)
-        "end_mean_joint_speed": float(rest_series(result)[-1]),
-        "end_joint_speed_rms": float(np.sqrt(np.mean(
-            qd[result.t >= result.t[-1] - (rest_window(result.scenario) or REST_WINDOW)] ** 2))),
-        "object_drift_speed": object_drift_speed(result),
-        "orientation_error_deg": None if rel is None else rel - g,
-        "residual_27_deg": [None if rel is None or b is None else rel - g - b for b in beta],
-        "held_joints_deg": np.degrees(result.extras["held_joints"][-1, :2]).tolist()
-        if "held_joints" in result.extras else None,
-        "max_torque": float(np.max(np.abs(result.torque))),
-    }
-
-
-
-# ---------------------------------------------------------------------------------------------
-# reproduce --section 7: the cases, the ablation and the summary.
 
 OBJECTS = {"cube": "proto-cube", "sphere": "proto-sphere"}
 GAMMAS = (0.0, 45.0, 90.0)
@@ -148,7 +101,7 @@ def case_row(r) -> dict:
     """One summary row: the case's numbers and its verdict by the report's rule
     (metrics.summarize: the same verdict, reasons and tolerances as `drake-pinch run`)."""
     sm = metrics.summarize(r)
-    h = hold_report(r, sm)
+    h = metrics.hold_report(r, sm)
     f = sm["final"]
     lim = r.scenario.digital.torque_limit
     beta = f["beta_deg"]
