@@ -29,6 +29,7 @@ from drake_pinch.figures import section6 as figures6
 from drake_pinch.figures import section7 as figures7
 from drake_pinch.hardware import standin
 from drake_pinch.reproduce import section6 as reproduce6
+from drake_pinch.reproduce import section7 as reproduce7
 
 
 def _pieces(module):
@@ -52,7 +53,8 @@ def _pieces(module):
 
 
 MODULES = [sim, cli, cli_options, view, visualize, result, metrics, settle, hold, reproduce6,
-           figures6, figures7, quicklook, standin, scenario, fields, typed_yaml, validation]
+           reproduce7, figures6, figures7, quicklook, standin, scenario, fields, typed_yaml,
+           validation]
 
 
 @pytest.mark.parametrize("module", MODULES, ids=lambda m: m.__name__)

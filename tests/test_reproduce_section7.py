@@ -74,6 +74,8 @@ def test_reproduce_section7_only_runs_just_those(tmp_path):
     got = reproduce_section7(out, duration=1.5, only=["cube-0"])
     assert list(got) == ["cube-0"]
     md = (out / "summary.md").read_text().splitlines()
+    # the title names the plant the cases ran on (the presets' simulation.backend)
+    assert md[0] == "# Section 7 in simulation (backend prototype)"
     header = [c.strip() for c in md[4].strip("|").split("|")]
     assert "verdict" in header and "why" in header
     assert len([ln for ln in md if ln.startswith("| cube")]) == 1

@@ -15,6 +15,7 @@ from __future__ import annotations
 from .. import metrics
 from ..result import Result
 
+# The cases: the presets (each names its plant, simulation.backend) and the γ_s of Section 7.
 OBJECTS = {"cube": "proto-cube", "sphere": "proto-sphere"}
 GAMMAS = (0.0, 45.0, 90.0)
 TRANSITIONS = {"cube-90to0": ("cube", 90.0, 0.0), "sphere-45to90": ("sphere", 45.0, 90.0)}
@@ -41,15 +42,16 @@ def case_scenario(obj: str, gamma_from: float, gamma_to: float | None = None,
                   variant: str = "full", duration: float = 10.0):
     """The Scenario of one case: a constant γ_s (gamma_to None) or the transition
     gamma_from → gamma_to at t0 = 2 s with rate 10/s (the paper's Section 6 shape, used for
-    Figs. 24-26); the start is PrototypeBackend.start_for_gamma's for γ_s(0) (10° from it).
-    Variants: VARIANTS."""
-    from ..backends.prototype import PrototypeBackend
+    Figs. 24-26); the start is the preset's plant's Backend.start_for_gamma for γ_s(0) (10°
+    from it). Variants: VARIANTS."""
+    from ..backends import backend_class
     from ..scenario import load_scenario, scenario_variant, set_field, validate
 
     if variant not in VARIANTS:
         raise ValueError(f"unknown Section 7 variant '{variant}'; variants: {', '.join(VARIANTS)}")
     s = load_scenario(OBJECTS[obj])
-    s = scenario_variant(s, PrototypeBackend.start_for_gamma(s, gamma_from), force=True)
+    start = backend_class(s.simulation.backend).start_for_gamma(s, gamma_from)
+    s = scenario_variant(s, start, force=True)
     g = s.controller.gamma
     if gamma_to is None:
         g.kind, g.gamma_deg = "constant", gamma_from
@@ -150,7 +152,9 @@ SUMMARY_HEADER = (
     "Grasp-plane quantities (docs/section7.md).")
 
 
-def write_summary(rows: list[dict], out) -> None:
+def write_summary(rows: list[dict], out, backends) -> None:
+    """summary.csv and summary.md of the case rows (case_row) in `out`; `backends`: the plants
+    the cases ran on (their Results' backend), named in summary.md's title."""
     import csv
     from pathlib import Path
 
@@ -160,7 +164,8 @@ def write_summary(rows: list[dict], out) -> None:
         w = csv.DictWriter(fh, fieldnames=keys)
         w.writeheader()
         w.writerows(rows)
-    lines = ["# Section 7 in simulation (backend prototype)", "", SUMMARY_HEADER,
+    title = f"# Section 7 in simulation (backend {', '.join(backends)})"
+    lines = [title, "", SUMMARY_HEADER,
              "", "| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
     lines += ["| " + " | ".join(_fmt(r[k]) for k in keys) + " |" for r in rows]
     (out / "summary.md").write_text("\n".join(lines) + "\n")
@@ -236,5 +241,6 @@ def reproduce_section7(out, jobs: int = 1, duration: float = 10.0, ablation: boo
     if tr:
         fig7.save(fig7.figure_joint_speeds(tr, "Fig. 26: joint velocities in the transitions"),
                   out, "fig26_transition_speeds")
-    write_summary([case_row(r) for r in results], out)
+    write_summary([case_row(r) for r in results], out,
+                  sorted({r.backend for r in results}))
     return {r.scenario.name: r.status for r in results}
