@@ -25,11 +25,11 @@ from drake_pinch import (
 )
 from drake_pinch.backends import backend_names
 from drake_pinch.figures import quicklook
-from drake_pinch.figures import section6 as figures6
-from drake_pinch.figures import section7 as figures7
+from drake_pinch.figures import section6 as figures_section6
+from drake_pinch.figures import section7 as figures_section7
 from drake_pinch.hardware import standin
-from drake_pinch.reproduce import section6 as reproduce6
-from drake_pinch.reproduce import section7 as reproduce7
+from drake_pinch.reproduce import section6 as reproduce_section6
+from drake_pinch.reproduce import section7 as reproduce_section7
 
 
 def _pieces(module):
@@ -52,9 +52,9 @@ def _pieces(module):
     return names, strings, prose
 
 
-MODULES = [sim, cli, cli_options, view, visualize, result, metrics, settle, hold, reproduce6,
-           reproduce7, figures6, figures7, quicklook, standin, scenario, fields, typed_yaml,
-           validation]
+MODULES = [sim, cli, cli_options, view, visualize, result, metrics, settle, hold,
+           reproduce_section6, reproduce_section7, figures_section6, figures_section7, quicklook,
+           standin, scenario, fields, typed_yaml, validation]
 
 
 @pytest.mark.parametrize("module", MODULES, ids=lambda m: m.__name__)
