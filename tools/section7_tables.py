@@ -2,10 +2,10 @@
 
 Usage: python tools/section7_tables.py RUN_FOLDER [DOC]
 
-Reads RUN_FOLDER/summary.csv (reproduce7.write_summary's columns) and replaces, in DOC (default
-docs/section7.md), the text between the markers
+Reads RUN_FOLDER/summary.csv (the columns of drake_pinch.reproduce.section7.write_summary) and
+replaces, in DOC (default docs/section7.md), the text between the markers
 
-    <!-- reproduce7:NAME -->  ...  <!-- /reproduce7:NAME -->
+    <!-- section7:NAME -->  ...  <!-- /section7:NAME -->
 
 with a Markdown table: NAME "summary" is every row and column of the run; NAME "verdicts" the
 case, verdict and reasons; NAME "gains" joint 1's two readings (the full cases and their
@@ -64,7 +64,7 @@ def main(argv=None) -> int:
         return 2
     text = doc.read_text()
     for name, table in tables(rows).items():
-        pat = re.compile(rf"(<!-- reproduce7:{name} -->\n).*?(\n<!-- /reproduce7:{name} -->)",
+        pat = re.compile(rf"(<!-- section7:{name} -->\n).*?(\n<!-- /section7:{name} -->)",
                          re.S)
         text, n = pat.subn(lambda m, t=table: m.group(1) + t + m.group(2), text)
         print(f"{name}: {'replaced' if n else 'no markers'}")
