@@ -15,8 +15,6 @@ from drake_pinch import (
     fields,
     hold,
     metrics,
-    paper_figures,
-    reproduce,
     result,
     scenario,
     settle,
@@ -27,7 +25,12 @@ from drake_pinch import (
     visualize,
 )
 from drake_pinch.backends import backend_names
+from drake_pinch.figures import quicklook
+from drake_pinch.figures import section6 as figures_section6
+from drake_pinch.figures import section7 as figures_section7
 from drake_pinch.hardware import standin
+from drake_pinch.reproduce import section6 as reproduce_section6
+from drake_pinch.reproduce import section7 as reproduce_section7
 
 
 def _pieces(module):
@@ -50,8 +53,9 @@ def _pieces(module):
     return names, strings, prose
 
 
-MODULES = [sim, cli, cli_options, drive, view, visualize, result, metrics, settle, hold, reproduce,
-           paper_figures, standin, scenario, fields, typed_yaml, validation]
+MODULES = [sim, cli, cli_options, drive, view, visualize, result, metrics, settle, hold,
+           reproduce_section6, reproduce_section7, figures_section6, figures_section7, quicklook,
+           standin, scenario, fields, typed_yaml, validation]
 
 
 @pytest.mark.parametrize("module", MODULES, ids=lambda m: m.__name__)

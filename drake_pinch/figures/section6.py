@@ -3,7 +3,7 @@
 ``figures(results)`` builds each figure as a ``matplotlib.figure.Figure`` (no pyplot, no global
 backend: importing this module leaves matplotlib's state alone); ``write_all(out, results)``
 saves them as PNG and PDF. `results` maps (shape, γ_s in degrees or None for the 90° → 0°
-transition, backend) to a Result: the caller loads each case once (drake_pinch.reproduce).
+transition, backend) to a Result: the caller loads each case once (drake_pinch.reproduce.section6).
 """
 
 from __future__ import annotations
@@ -15,11 +15,11 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Ellipse, Polygon
 
-from .backends import backend_class
-from .fingers.kinematics import finger_models
-from .metrics import Series, series
-from .profiles import profile_for
-from .result import Result
+from ..backends import backend_class
+from ..fingers.kinematics import finger_models
+from ..metrics import Series, series
+from ..profiles import profile_for
+from ..result import Result
 
 SHAPES = ("parallel", "trapezoid", "halfdisk", "disk")
 GAMMAS_DEG = (90.0, 45.0, 0.0)  # the grid's columns

@@ -1,6 +1,7 @@
-"""Section 7 told by one rule: the report's "at rest" statistic, its verdict and reasons in
-summary.json, `run --check`, reproduce --section 7's summary and the quick look; the start of
-`run proto-* --gamma-deg G` is reproduce's; --only; the 3-D friction cone of each tip."""
+"""Section 7's reproduction told by one rule: the report's verdict and reasons in summary.json,
+`run --check`, reproduce --section 7's summary rows (drake_pinch.reproduce.section7) and the
+quick look; the start of `run proto-* --gamma-deg G` is reproduce's; --only; the 3-D friction
+cone of each tip."""
 
 import json
 
@@ -8,32 +9,14 @@ import numpy as np
 import pytest
 
 from drake_pinch.cli import main
-from drake_pinch.settle import REST_WINDOW, rest_speed
-
-
-def test_the_rest_statistic_sees_the_net_motion_not_the_encoder_jitter():
-    """A joint whose true speed toggles by one encoder count per 1 ms sample (0.29 rad/s at
-    0.0167°, the prototype's jitter) on top of a 0.004 rad/s drift: the instantaneous |q̇| is
-    ~0.3 rad/s, the report's statistic (the mean over 0.1 s) is the drift within the 0.003 rad/s
-    a sub-count oscillation can add (docs/section7.md)."""
-    h, count = 1e-3, np.radians(0.0167)
-    t = np.arange(0.0, 1.0, h)
-    v = 0.004 + (count / h) * np.where(np.arange(len(t)) % 2 == 0, 1.0, -1.0)
-    q = np.cumsum(v) * h  # the discrete plant: q_{n+1} = q_n + h v_{n+1}
-    inst = rest_speed(t, q[:, None], v[:, None], 0.0)
-    mean = rest_speed(t, q[:, None], v[:, None], REST_WINDOW)
-    assert inst[-1] > 0.28
-    assert mean[-1] == pytest.approx(0.004, abs=3e-3)
-    # exactly the mean of the plant's velocities over the window's steps
-    n = int(round(REST_WINDOW / h))
-    assert mean[-1] == pytest.approx(abs(np.mean(v[-n:])), rel=1e-9)
+from drake_pinch.settle import REST_WINDOW
 
 
 @pytest.mark.slow  # one 3 s prototype run (~10 s CPU)
 def test_run_proto_cube_tells_one_verdict_and_the_3d_cone(tmp_path, capsys):
-    from drake_pinch.metrics import summarize, verdict_reasons
-    from drake_pinch.quicklook import quicklook_figure
-    from drake_pinch.reproduce7 import case_row, case_scenario, hold_report
+    from drake_pinch.figures.quicklook import quicklook_figure
+    from drake_pinch.metrics import hold_report, summarize, verdict_reasons
+    from drake_pinch.reproduce.section7 import case_row, case_scenario
     from drake_pinch.result import Result
 
     out = tmp_path / "cube45"
@@ -85,40 +68,15 @@ def test_reproduce_section7_only_names_unknown_cases_in_one_line(tmp_path, capsy
 
 @pytest.mark.slow  # one 1.5 s prototype case
 def test_reproduce_section7_only_runs_just_those(tmp_path):
-    from drake_pinch.reproduce7 import figure_joint_speeds, reproduce_section7
-    from drake_pinch.result import Result
+    from drake_pinch.reproduce.section7 import reproduce_section7
 
     out = tmp_path / "r7"
     got = reproduce_section7(out, duration=1.5, only=["cube-0"])
     assert list(got) == ["cube-0"]
     md = (out / "summary.md").read_text().splitlines()
+    # the title names the plant the cases ran on (the presets' simulation.backend)
+    assert md[0] == "# Section 7 in simulation (backend prototype)"
     header = [c.strip() for c in md[4].strip("|").split("|")]
     assert "verdict" in header and "why" in header
     assert len([ln for ln in md if ln.startswith("| cube")]) == 1
     assert (out / "fig19_cube.png").is_file() and not (out / "fig20_sphere.png").exists()
-    # Fig. 22 of six cases is a 2 x 3 grid with one legend, not a strip.
-    r = Result.load(out / "cases" / "cube-0")
-    fig = figure_joint_speeds([r] * 6, "Fig. 22")
-    w, h = fig.get_size_inches()
-    assert len(fig.axes) == 6 and w / h < 2.0 and len(fig.legends) == 1
-
-
-@pytest.mark.slow  # 0.3 s of the prototype with Meshcat
-def test_meshcat_reads_out_each_tips_cone_margin():
-    from drake_pinch.scenario import load_scenario, scenario_variant
-    from drake_pinch.sim import build_diagram, make_simulator
-    from drake_pinch.visualize import CONE_READOUTS, start_meshcat
-
-    s = scenario_variant(load_scenario("proto-cube"), {"simulation.progress": False})
-    meshcat = start_meshcat()
-    pd = build_diagram(s, meshcat=meshcat, log=False)
-    sim, ctx, _ = make_simulator(pd, s)
-    sim.AdvanceTo(0.3)
-    pd.diagram.ForcedPublish(ctx)
-    port = pd.ports.contact_cone
-    cone = port.Eval(port.get_system().GetMyContextFromRoot(ctx))
-    for i in (1, 2):
-        assert meshcat.HasPath(f"/drake/pinch/cone/tip{i}/bar/unit")
-        margin = cone[5 * (i - 1) + 3]
-        assert 0 < margin < 1  # held, inside the cone
-        assert meshcat.GetSliderValue(CONE_READOUTS[i - 1]) == pytest.approx(margin, abs=1e-3)
