@@ -284,7 +284,7 @@ def cmd_sweep(args) -> int:
     if spec.study:
         from .studies import draw_study
 
-        for path in draw_study(spec.study, out):
+        for path in draw_study(spec.study, out, spec.base):
             print(f"wrote {path}")
     return EXIT_OK
 

@@ -1,10 +1,13 @@
 """Scenarios: the presets hold the paper's Section 6 values, a scenario survives YAML, files
 and overrides layer through Drake's typed loader, and every value is validated before the run
-with one line naming the field (the `no_run` fixture fails any test that starts a run)."""
+with one line naming the field (drake_pinch.validation: costs, the digital loop's samples, tip
+radii typed in millimetres, objects thinner than the contact patch, Section 7's meshes, scenario
+files that are folders or devices; the `no_run` fixture fails any test that starts a run)."""
 
 import dataclasses
 import json
 import math
+import os
 
 import pytest
 from conftest import cli_err, one_line_exit_2
@@ -21,6 +24,7 @@ from drake_pinch.scenario import (
     load_scenario,
     parse_scenario,
     preset_names,
+    scenario_variant,
     validate,
 )
 from drake_pinch.typed_yaml import load_typed, yaml_data
@@ -250,3 +254,74 @@ def test_each_plant_checks_the_fields_it_reads():
     with pytest.raises(ScenarioError, match="object.shape 'cube' is 3-D: it needs "
                                             "simulation.backend 'prototype'"):
         parse_scenario("object: {shape: cube}\nsimulation: {backend: rolling}\n")
+
+
+def _obj(path, vertices):
+    path.write_text("".join(f"v {x} {y} {z}\n" for x, y, z in vertices)
+                    + "f 1 2 3\n")
+    return path
+
+
+@pytest.mark.parametrize("yaml_text, expected", [
+    ("simulation: {backend: rolling, log_period: 1.0e-6}",
+     "simulation.duration / simulation.log_period = 5e+06 logged samples, more than the limit "
+     "of 1e+06"),
+    ("simulation: {duration: 10}\ndigital: {sample_period: 1.0e-9, compute_delay: 1.0e-10}",
+     "simulation.duration / digital.sample_period = 1e+10 controller samples, more than the "
+     "limit of 5e+07"),
+    ("digital: {seed: -1}", "digital.seed must be a whole number in 0..2**32-1, got -1"),
+    ("tips: {radius: 10}",
+     "tips.radius 10 m is outside the range the fingers allow, (0, 0.02] m (no larger than the "
+     "shortest link, fingers.lengths): tips.radius is in metres (10000 mm given"),
+    ("object: {thickness: 0.001}",
+     "object.thickness 0.001 m is thinner than the hydroelastic contact patch (~13 mm across"),
+], ids=["rolling log samples", "digital samples", "digital seed", "tip radius in mm",
+        "thin object"])
+def test_bad_run_inputs_are_exit_2_before_the_run(tmp_path, capsys, no_run, yaml_text,
+                                                  expected):
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml_text + "\n")
+    one_line_exit_2(*cli_err(capsys, ["run", str(path), "--out", str(tmp_path / "o")]), expected)
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("mesh, expected", [
+    ("folder.obj", "object.mesh '{p}' is a folder; give a .obj file"),
+    ("flat.obj", "object.mesh '{p}' is flat (its vertices enclose no volume)"),
+    ("empty.obj", "object.mesh '{p}' has 0 vertices: a solid needs at least 4"),
+    ("point.obj", "object.mesh '{p}' is flat"),
+])
+def test_a_mesh_that_is_a_folder_empty_or_flat(tmp_path, capsys, no_run, mesh, expected):
+    p = tmp_path / mesh
+    if mesh == "folder.obj":
+        p.mkdir()
+    elif mesh == "flat.obj":
+        _obj(p, [(0, 0, 0), (0.04, 0, 0), (0.04, 0.04, 0), (0, 0.04, 0)])  # a square, z = 0
+    elif mesh == "empty.obj":
+        p.write_text("# nothing\n")
+    else:
+        _obj(p, [(0.01, 0.01, 0.01)] * 5)  # five vertices at one point: zero volume
+    scenario = tmp_path / "mesh.yaml"
+    scenario.write_text(f"object: {{shape: mesh, mesh: '{p}'}}\n"
+                        "simulation: {backend: prototype}\n")
+    one_line_exit_2(*cli_err(capsys, ["run", str(scenario), "--out", str(tmp_path / "o")]),
+                    expected.format(p=p))
+
+
+def test_a_solid_mesh_passes_the_check(tmp_path):
+    p = _obj(tmp_path / "box.obj", [(x, y, z) for x in (0, 0.04) for y in (0, 0.04)
+                                     for z in (0, 0.04)])
+    s = load_scenario("proto-cube")
+    scenario_variant(s, {"object.shape": "mesh", "object.mesh": str(p)})
+
+
+@pytest.mark.parametrize("target, expected", [
+    ("folder", "scenario file '{p}' is a folder; give a YAML file"),
+    ("/dev/null", "scenario file '/dev/null' is not a regular file (a device or a pipe)"),
+])
+def test_a_scenario_that_is_a_folder_or_a_device(tmp_path, capsys, no_run, target, expected):
+    p = target if target.startswith("/") else str(tmp_path / target)
+    if target == "folder":
+        os.mkdir(p)
+    one_line_exit_2(*cli_err(capsys, ["run", p, "--out", str(tmp_path / "o")]),
+                    expected.format(p=p))

@@ -1,7 +1,6 @@
-"""Run inputs checked before the run, and the costs left unbounded before: the digital loop's
-samples, a rolling run's logged samples, Section 7's settings and meshes, tip radii typed in
-millimetres, objects thinner than the contact patch, files that are folders or devices, a save
-on a full disk, `view`'s port and --max-time, a γ_s source in degrees wired from Python.
+"""Run inputs checked before the run, and the costs left unbounded before: an --out name longer
+than the file system allows, `view`'s port and --max-time, a save on a full disk, a γ_s source in
+degrees wired from Python. (The scenario's own fields, meshes and files: test_scenario.py.)
 
 The bad-input cases run under the `no_run` fixture (conftest.py): any simulation fails the
 test, so each also proves "before the run".
@@ -32,76 +31,6 @@ def _exit(capsys, argv, code_expected, expected, started=False):
     assert "Traceback" not in err and len(lines) == 1 + started, err
     assert expected in lines[-1], err
     return err
-
-
-def _obj(path, vertices):
-    path.write_text("".join(f"v {x} {y} {z}\n" for x, y, z in vertices)
-                    + "f 1 2 3\n")
-    return path
-
-
-@pytest.mark.parametrize("yaml_text, expected", [
-    ("simulation: {backend: rolling, log_period: 1.0e-6}",
-     "simulation.duration / simulation.log_period = 5e+06 logged samples, more than the limit "
-     "of 1e+06"),
-    ("simulation: {duration: 10}\ndigital: {sample_period: 1.0e-9, compute_delay: 1.0e-10}",
-     "simulation.duration / digital.sample_period = 1e+10 controller samples, more than the "
-     "limit of 5e+07"),
-    ("digital: {seed: -1}", "digital.seed must be a whole number in 0..2**32-1, got -1"),
-    ("tips: {radius: 10}",
-     "tips.radius 10 m is outside the range the fingers allow, (0, 0.02] m (no larger than the "
-     "shortest link, fingers.lengths): tips.radius is in metres (10000 mm given"),
-    ("object: {thickness: 0.001}",
-     "object.thickness 0.001 m is thinner than the hydroelastic contact patch (~13 mm across"),
-], ids=["rolling log samples", "digital samples", "digital seed", "tip radius in mm",
-        "thin object"])
-def test_bad_run_inputs_are_exit_2_before_the_run(tmp_path, capsys, no_run, yaml_text,
-                                                  expected):
-    path = tmp_path / "bad.yaml"
-    path.write_text(yaml_text + "\n")
-    _exit(capsys, ["run", str(path), "--out", str(tmp_path / "o")], 2, expected)
-    assert not (tmp_path / "o").exists()
-
-
-@pytest.mark.parametrize("mesh, expected", [
-    ("folder.obj", "object.mesh '{p}' is a folder; give a .obj file"),
-    ("flat.obj", "object.mesh '{p}' is flat (its vertices enclose no volume)"),
-    ("empty.obj", "object.mesh '{p}' has 0 vertices: a solid needs at least 4"),
-    ("point.obj", "object.mesh '{p}' is flat"),
-])
-def test_a_mesh_that_is_a_folder_empty_or_flat(tmp_path, capsys, no_run, mesh, expected):
-    p = tmp_path / mesh
-    if mesh == "folder.obj":
-        p.mkdir()
-    elif mesh == "flat.obj":
-        _obj(p, [(0, 0, 0), (0.04, 0, 0), (0.04, 0.04, 0), (0, 0.04, 0)])  # a square, z = 0
-    elif mesh == "empty.obj":
-        p.write_text("# nothing\n")
-    else:
-        _obj(p, [(0.01, 0.01, 0.01)] * 5)  # five vertices at one point: zero volume
-    scenario = tmp_path / "mesh.yaml"
-    scenario.write_text(f"object: {{shape: mesh, mesh: '{p}'}}\n"
-                        "simulation: {backend: prototype}\n")
-    _exit(capsys, ["run", str(scenario), "--out", str(tmp_path / "o")], 2,
-          expected.format(p=p))
-
-
-def test_a_solid_mesh_passes_the_check(tmp_path):
-    p = _obj(tmp_path / "box.obj", [(x, y, z) for x in (0, 0.04) for y in (0, 0.04)
-                                     for z in (0, 0.04)])
-    s = load_scenario("proto-cube")
-    scenario_variant(s, {"object.shape": "mesh", "object.mesh": str(p)})
-
-
-@pytest.mark.parametrize("target, expected", [
-    ("folder", "scenario file '{p}' is a folder; give a YAML file"),
-    ("/dev/null", "scenario file '/dev/null' is not a regular file (a device or a pipe)"),
-])
-def test_a_scenario_that_is_a_folder_or_a_device(tmp_path, capsys, no_run, target, expected):
-    p = target if target.startswith("/") else str(tmp_path / target)
-    if target == "folder":
-        os.mkdir(p)
-    _exit(capsys, ["run", p, "--out", str(tmp_path / "o")], 2, expected.format(p=p))
 
 
 def test_an_out_name_longer_than_the_file_system_allows(tmp_path, capsys, no_run):

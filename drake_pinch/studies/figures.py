@@ -16,7 +16,10 @@ import numpy as np
 from matplotlib.colors import ListedColormap
 from matplotlib.figure import Figure
 
-from ..sweep import read_table
+from ..fields import get_field
+from ..scenario import Scenario
+from ..sweep import SpecError, read_table
+from . import FIELDS
 
 PAPER_START = (8.0, 95.0)  # h1 - h2 [mm], phi2(0) - phi1(0) [deg] of Section 6
 
@@ -448,11 +451,10 @@ def rolling_class(r) -> int:
     return 2
 
 
-def _object_label(r) -> str:
-    if r["object.shape"] != "polygon":
-        return r["object.shape"]
-    return f"polygon ({len(r['object.vertices'])} vertices)" \
-        if isinstance(r["object.vertices"], list) else "polygon"
+def _object_key(r) -> tuple[str, str]:
+    """One object of a roa_rolling table: its shape and its vertices (a SPEC without a vertices
+    axis has no such column: the base scenario's vertices, the same for every row)."""
+    return r["object.shape"], str(r.get("object.vertices", ""))
 
 
 def roa_rolling(out: Path, rows: list[dict]) -> list[Path]:
@@ -461,16 +463,14 @@ def roa_rolling(out: Path, rows: list[dict]) -> list[Path]:
     the holding runs would slip at each tip friction of FRICTION (their largest force angle
     after 10 ms beyond atan(mu))."""
     rows = sorted(rows, key=lambda r: r["index"])  # the objects in the SPEC's order
-    keys = []
-    for r in rows:
-        key = (r["object.shape"], str(r["object.vertices"]))
-        if key not in keys:
-            keys.append(key)
+    keys = list(dict.fromkeys(_object_key(r) for r in rows))
     paths, summary = [], []
     cmap = ListedColormap(ROLLING_COLOURS)
-    for n, key in enumerate(keys):
-        sub = [r for r in rows if (r["object.shape"], str(r["object.vertices"])) == key]
-        label = sub[0]["object.shape"] if key[0] != "polygon" else f"polygon{n - 2}"
+    polygons = [k for k in keys if k[0] == "polygon"]
+    for key in keys:
+        sub = [r for r in rows if _object_key(r) == key]
+        # polygon1, polygon2, ...: the polygons numbered in the SPEC's order
+        label = key[0] if key[0] != "polygon" else f"polygon{polygons.index(key) + 1}"
         h1 = sorted({r["initial.contact_heights[0]"] for r in sub})
         h2 = sorted({r["initial.contact_heights[1]"] for r in sub})
         rel = sorted({r["initial.relative_orientation_deg"] for r in sub})
@@ -531,10 +531,21 @@ STUDIES = {"roa": roa, "robustness": robustness, "gains": gains, "sensing": sens
            "section7": section7, "roa_rolling": roa_rolling}
 
 
-def draw_study(name: str, out: str | Path) -> list[Path]:
-    """Draws study `name`'s maps and summary.md into `out` from `out`/results.csv."""
+def draw_study(name: str, out: str | Path, base: Scenario | None = None) -> list[Path]:
+    """Draws study `name`'s maps and summary.md into `out` from `out`/results.csv. A field of
+    FIELDS[name] that is no column of the table (the SPEC does not vary it) is read from
+    `base`, the SPEC's scenario; without `base`, such a field is a SpecError."""
     out = Path(out)
     rows = read_table(out / "results.csv")
     if not rows:
         return []
+    for path in FIELDS[name]:
+        if path in rows[0]:
+            continue
+        if base is None:
+            raise SpecError(f"{out / 'results.csv'} has no column '{path}', which the "
+                            f"'{name}' figures read per run")
+        value = get_field(base, path)
+        for r in rows:
+            r[path] = value
     return STUDIES[name](out, rows)

@@ -390,10 +390,29 @@ def load_spec(source: str | Path, text: str | None = None, force: bool = False) 
     if study is not None and study not in study_names():
         raise SpecError(f"{where}: study '{printable(study)}' has no figures; studies: "
                         f"{', '.join(study_names())} (or leave 'study' out)")
+    if study is not None:
+        _check_study_fields(study, base, keys, where)
     spec = Spec(name=name, description=str(raw.get("description") or ""), base=base,
                 fixed=dict(fixed), axes=axes, paths=paths, study=study, source=text)
     _make_runs(spec, where, force)
     return spec
+
+
+def _check_study_fields(study: str, base: Scenario, keys: dict, where: str) -> None:
+    """A field the study's figures read per run is either an axis spelled as they read it
+    (its own column) or not varied at all (taken from the base): refuses an axis that varies
+    it under another path (a whole list, another index spelling), which the figures would
+    otherwise read as the base's value."""
+    from ..studies import FIELDS
+
+    for path in FIELDS[study]:
+        key = field_key(base, path)
+        for other, label in keys.items():
+            overlaps = key[:len(other)] == other or other[:len(key)] == key
+            if overlaps and not label.endswith(f"('{path}')"):
+                raise SpecError(f"{where}: {label} varies '{path}', which the '{study}' "
+                                f"figures read per run: give '{path}' an axis path of its "
+                                "own, spelled so (or leave 'study' out)")
 
 
 def _combos(axes: list[list[Point]]) -> Iterator[tuple[Point, ...]]:
