@@ -1,4 +1,4 @@
-"""Run inputs checked before the run, and the costs left unbounded before: an --out name longer
+"""Run inputs checked before the run, and their costs bounded: an --out name longer
 than the file system allows, `view`'s port and --max-time, a save on a full disk, a γ_s source in
 degrees wired from Python. (The scenario's own fields, meshes and files: test_scenario.py.)
 
