@@ -1,4 +1,4 @@
-"""Shared fixtures. Simulations are cached per session: a Result is reused by every test that
+"""Shared fixtures. Simulations are cached per pytest run: a Result is reused by every test that
 asks for the same case (Python LeafSystems are not garbage-collected in pydrake 1.51, and a 5 s
 hydroelastic run costs seconds)."""
 
