@@ -259,21 +259,9 @@ class Hand:
     world at `position` with roll-pitch-yaw `rpy_deg`; gravity is -9.81 m/s² along world z.
 
     Default: the grasp plane horizontal (rpy_deg = [0, 0, 0], gravity along -z of {P}) and
-    joint 1's PD gains read at the motor shaft (joint1_gains_at_motor). The paper gives no
-    picture of the set-up (Fig. 18 is missing) and no units for k_P, k_D; it says that the PD
-    kept the first joints "stationary during the planar grasping experiments as validated by
-    the acquired results", that the desired relative orientation "is roughly achieved" for
-    every γ_s with both objects, and that the small error "may be attributed to the tangential
-    deformation of the fingertips and the object weight". Measured (docs/section7.md): with
-    0.9 N m/rad at the joint no pose satisfies all three: horizontal, joint 1 sags 5-7° and the
-    tilt drives the object outwards along the equilibrium manifold (5 cm in 8 s); vertical with
-    the fingers up, the grasp collapses within 1 s (the uncompensated link weights are an
-    inverted pendulum); vertical with the fingers down ([-90, 0, 0]), joint 1 carries no load
-    but the link weights bend the fingers towards hanging and φ2 - φ1 ends ~30° short of
-    γ_s = 90°. With the encoder and the PD on the motor shaft behind the 5.4:1 gear, the joint
-    feels k_P·5.4² = 26.2 N m/rad: in the horizontal plane joint 1 then sags 0.17°, φ2 - φ1 is
-    within 2° of γ_s (cube 0°, sphere 90°), the object's weight loads the tips tangentially, and
-    the grasp settles in ~1.3 s. ``joint1_gains_at_motor: false`` takes the gains at the joint.
+    joint 1's PD gains read at the motor shaft (``joint1_gains_at_motor``). The paper gives no
+    picture of the set-up and no units for k_P, k_D; why these defaults (what each plane
+    orientation and each reading of the gains does to the grasp): docs/section7.md.
     """
 
     position: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # p_WP, m
