@@ -363,7 +363,7 @@ def profile_for(spec) -> Profile:
         return disk(spec.radius)
     if spec.shape == "polygon":
         return polygon(spec.vertices)
-    # 3-D objects (backend "prototype"): the section through the COM in the grasp plane.
+    # 3-D objects (the 3-D hand of Section 7): the section through the COM in the grasp plane.
     if spec.shape == "cube":
         return rectangle(spec.side, spec.side)
     if spec.shape == "sphere":
