@@ -2,7 +2,7 @@
 the grasp settled (``final.object_drop`` and ``final.tip_slip`` of summary.json, from the
 prototype's 3-D logs in Result.extras, which result.npz keeps; None on the planar plants, which
 have no such logs), and how fast the object still drifts at the end (object_drift_speed).
-metrics.hold_report gathers them per case with the report's final angles."""
+hold_report gathers them per case with the report's final angles."""
 
 from __future__ import annotations
 
@@ -129,3 +129,34 @@ def tip_slip(result: Result, k0: int | None = None) -> list[float]:
         out.append(float(np.sum(0.5 * (sp[1:] + sp[:-1]) * np.diff(t[k0:]))) if len(sp) > 1
                    else 0.0)
     return out
+
+
+def hold_report(result: Result, summary: dict) -> dict:
+    """What a held grasp of the 3-D hand is judged on, per case (SI units, degrees in *_deg):
+    the drop, slip and drift from the settled sample on beside the report's final angles, read
+    from `summary` (metrics.summarize(result))."""
+    from .settle import REST_WINDOW, rest_window
+
+    k0 = settled_index(result)
+    qd = result.finger_state[:, 6:12]
+    f = summary.get("final", {})
+    rel, g = f.get("relative_orientation_deg"), f.get("gamma_s_deg")
+    beta = f.get("beta_deg") or [None, None]
+    live = result.contacts[:, [0, 7]]
+    return {
+        "status": result.status,
+        "settled_time": float(result.t[k0]),
+        "object_drop": object_drop(result, k0),
+        "tip_slip": tip_slip(result, k0),
+        "min_normal_force_after_0.1s": float(np.min(live[result.t >= 0.1])),
+        # the report's rest statistic at the end (drake_pinch.settle.rest_speed)
+        "end_mean_joint_speed": float(rest_series(result)[-1]),
+        "end_joint_speed_rms": float(np.sqrt(np.mean(
+            qd[result.t >= result.t[-1] - (rest_window(result.scenario) or REST_WINDOW)] ** 2))),
+        "object_drift_speed": object_drift_speed(result),
+        "orientation_error_deg": None if rel is None else rel - g,
+        "residual_27_deg": [None if rel is None or b is None else rel - g - b for b in beta],
+        "held_joints_deg": np.degrees(result.extras["held_joints"][-1, :2]).tolist()
+        if "held_joints" in result.extras else None,
+        "max_torque": float(np.max(np.abs(result.torque))),
+    }

@@ -27,18 +27,10 @@ import numpy as np
 
 from .backends import CONTACT_SIZE, backend_class
 from .fingers.kinematics import finger_models
-from .hold import (
-    final_extras,
-    object_drift_speed,
-    object_drop,
-    rest_series,
-    settled_index,
-    tip_slip,
-)
+from .hold import final_extras
 from .result import RESULT_FILE, Result, ResultFileError, file_sha256, write_atomic
 from .settle import (
     REST_PREFIX,
-    REST_WINDOW,
     SETTLED,
     angle_limit_rad,
     drift,
@@ -404,35 +396,6 @@ def summarize(result: Result) -> dict:
     })
     out["why"] = verdict_reasons(out)  # the verdict's reasons in one line
     return out
-
-
-def hold_report(result: Result, summary: dict | None = None) -> dict:
-    """What a held grasp of the 3-D hand is judged on, per case (SI units, degrees in *_deg):
-    the report's final angles beside drake_pinch.hold's drop, slip and drift from the settled
-    sample on; `summary` is summarize(result) when the caller has it."""
-    k0 = settled_index(result)
-    qd = result.finger_state[:, 6:12]
-    f = (summary or summarize(result)).get("final", {})
-    rel, g = f.get("relative_orientation_deg"), f.get("gamma_s_deg")
-    beta = f.get("beta_deg") or [None, None]
-    live = result.contacts[:, [0, 7]]
-    return {
-        "status": result.status,
-        "settled_time": float(result.t[k0]),
-        "object_drop": object_drop(result, k0),
-        "tip_slip": tip_slip(result, k0),
-        "min_normal_force_after_0.1s": float(np.min(live[result.t >= 0.1])),
-        # the report's rest statistic at the end (drake_pinch.settle.rest_speed)
-        "end_mean_joint_speed": float(rest_series(result)[-1]),
-        "end_joint_speed_rms": float(np.sqrt(np.mean(
-            qd[result.t >= result.t[-1] - (rest_window(result.scenario) or REST_WINDOW)] ** 2))),
-        "object_drift_speed": object_drift_speed(result),
-        "orientation_error_deg": None if rel is None else rel - g,
-        "residual_27_deg": [None if rel is None or b is None else rel - g - b for b in beta],
-        "held_joints_deg": np.degrees(result.extras["held_joints"][-1, :2]).tolist()
-        if "held_joints" in result.extras else None,
-        "max_torque": float(np.max(np.abs(result.torque))),
-    }
 
 
 def finite(obj):

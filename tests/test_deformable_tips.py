@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 from pydrake.multibody.tree import default_model_instance
 
-from drake_pinch.metrics import hold_report
+from drake_pinch.hold import hold_report
+from drake_pinch.metrics import summarize
 from drake_pinch.reproduce.section7 import case_scenario
 from drake_pinch.scenario import validate
 from drake_pinch.sim import build_diagram, simulate
@@ -59,7 +60,7 @@ def test_deformable_tips_hold_the_cube_for_4_s():
     loop, each contact force within 5 % of f_d at the end, the object not dropping."""
     s = _deformable("cube", 0.0, 4.0)
     r = simulate(s)
-    h = hold_report(r)
+    h = hold_report(r, summarize(r))
     assert r.status == "ok" and r.t[-1] == pytest.approx(4.0, abs=2e-3)
     f_end = r.contacts[r.t >= 3.9][:, [0, 7]].mean(axis=0)
     np.testing.assert_allclose(f_end, s.controller.f_d, rtol=0.05)

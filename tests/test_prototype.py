@@ -46,10 +46,10 @@ def test_prototype_holds_the_object_under_gravity(preset, gamma_deg):
     """The presets as they are (gravity, 1 kHz loop, 0.0167° encoders, differenced velocities,
     saturating motors), 5 s from the non-stable start: no contact lost, the object does not
     fall, the joints come to rest, joint 1 stays where its PD holds it."""
-    from drake_pinch.metrics import hold_report
+    from drake_pinch.hold import hold_report
 
     r = _proto_run(preset, gamma_deg, 5.0)
-    h = hold_report(r)
+    h = hold_report(r, summarize(r))
     assert r.status == "ok", r.status_message
     assert h["min_normal_force_after_0.1s"] > 0.5  # f_d = 1 N; never near losing contact
     # The grasp slides slowly along its equilibrium manifold under gravity (docs/section7.md:

@@ -15,7 +15,8 @@ from drake_pinch.settle import REST_WINDOW
 @pytest.mark.slow  # one 3 s prototype run (~10 s CPU)
 def test_run_proto_cube_tells_one_verdict_and_the_3d_cone(tmp_path, capsys):
     from drake_pinch.figures.quicklook import quicklook_figure
-    from drake_pinch.metrics import hold_report, summarize, verdict_reasons
+    from drake_pinch.hold import hold_report
+    from drake_pinch.metrics import summarize, verdict_reasons
     from drake_pinch.reproduce.section7 import case_row, case_scenario
     from drake_pinch.result import Result
 
@@ -37,7 +38,7 @@ def test_run_proto_cube_tells_one_verdict_and_the_3d_cone(tmp_path, capsys):
     qd = r.finger_state[r.t > r.t[-1] - REST_WINDOW - 1e-9, 6:12]
     direct = np.max(np.abs(np.mean(qd[1:], axis=0)))
     assert rest[0]["residual"] == pytest.approx(direct, rel=1e-6)
-    assert hold_report(r)["end_mean_joint_speed"] == pytest.approx(direct, rel=1e-6)
+    assert hold_report(r, sm)["end_mean_joint_speed"] == pytest.approx(direct, rel=1e-6)
     # One verdict: reproduce's row and the quick-look title say the report's.
     row = case_row(r)
     again = summarize(r)

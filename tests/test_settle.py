@@ -1,6 +1,7 @@
 """When a run counts as settled (drake_pinch.settle: the relations held for the hold window,
 no residual creeping out of its tolerance and nothing turning within the horizon), the verdict
-line of the report, `run --check`'s exit 4, and the optional stop once settled."""
+line of the report, `run --check`'s exit 4, the optional stop once settled, and the rest
+statistic on quantised joint speeds."""
 
 import numpy as np
 import pytest
@@ -9,7 +10,7 @@ from drake_pinch import metrics
 from drake_pinch.cli import main
 from drake_pinch.gamma import PAPER_TRANSITION
 from drake_pinch.scenario import load_scenario, scenario_variant
-from drake_pinch.settle import SETTLED, judge
+from drake_pinch.settle import REST_WINDOW, SETTLED, judge, rest_speed
 from drake_pinch.sim import simulate
 
 pytestmark = pytest.mark.slow  # 2-5 s hydroelastic runs
@@ -110,3 +111,21 @@ def test_run_check_exits_4_unless_reached(tmp_path, capsys):
     out, err = capsys.readouterr()
     assert code == 0, err
     assert out.splitlines()[-2].startswith("verdict: the equilibrium of Section 4 is reached")
+
+
+def test_the_rest_statistic_sees_the_net_motion_not_the_encoder_jitter():
+    """A joint whose true speed toggles by one encoder count per 1 ms sample (0.29 rad/s at
+    0.0167°, the prototype's jitter) on top of a 0.004 rad/s drift: the instantaneous |q̇| is
+    ~0.3 rad/s, the report's statistic (the mean over 0.1 s) is the drift within the 0.003 rad/s
+    a sub-count oscillation can add (docs/section7.md)."""
+    h, count = 1e-3, np.radians(0.0167)
+    t = np.arange(0.0, 1.0, h)
+    v = 0.004 + (count / h) * np.where(np.arange(len(t)) % 2 == 0, 1.0, -1.0)
+    q = np.cumsum(v) * h  # the discrete plant: q_{n+1} = q_n + h v_{n+1}
+    inst = rest_speed(t, q[:, None], v[:, None], 0.0)
+    mean = rest_speed(t, q[:, None], v[:, None], REST_WINDOW)
+    assert inst[-1] > 0.28
+    assert mean[-1] == pytest.approx(0.004, abs=3e-3)
+    # exactly the mean of the plant's velocities over the window's steps
+    n = int(round(REST_WINDOW / h))
+    assert mean[-1] == pytest.approx(abs(np.mean(v[-n:])), rel=1e-9)

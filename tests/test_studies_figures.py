@@ -82,3 +82,17 @@ def test_a_study_field_varied_under_another_path_is_refused(tmp_path, capsys, no
     one_line_exit_2(*cli_err(capsys, ["sweep", str(spec), "--out", str(tmp_path / "o")]),
                     f"{label}, which the 'roa_rolling' figures read per run")
     assert not (tmp_path / "o").exists()
+
+
+def test_every_study_names_the_fields_its_figures_read():
+    """STUDY_FIELDS has one entry per shipped study and each field exists on the scenario (the
+    shipped SPECs pass the check of their axes in test_sweep's expansion of every study)."""
+    from drake_pinch.fields import field_key
+    from drake_pinch.scenario import load_scenario
+    from drake_pinch.sweep import STUDY_FIELDS, study_names
+
+    assert set(STUDY_FIELDS) == set(study_names())
+    s = load_scenario("paper-parallel")
+    for fields in STUDY_FIELDS.values():
+        for path in fields:
+            field_key(s, path)

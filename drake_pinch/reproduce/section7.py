@@ -5,7 +5,7 @@ ablation and summary.
 and sphere × γ_s ∈ {0°, 45°, 90°}, the transitions cube 90° → 0° and sphere 45° → 90°, and the
 ablation (gravity off / ideal loop / both / joint 1's gains read at the joint), and writes
 Figs. 19-26 (drake_pinch.figures.section7) and summary.md/csv with each case's verdict by the
-report's rule (each row from metrics.summarize and metrics.hold_report).
+report's rule (each row from metrics.summarize and hold.hold_report).
 The Section 4 quantities are those of drake_pinch.metrics, computed in the grasp plane {P}
 (the prototype's planar ports are projections onto it).
 """
@@ -13,6 +13,7 @@ The Section 4 quantities are those of drake_pinch.metrics, computed in the grasp
 from __future__ import annotations
 
 from .. import metrics
+from ..hold import hold_report
 from ..result import Result
 
 # The cases: the presets (each names its plant, simulation.backend) and the γ_s of Section 7.
@@ -103,7 +104,7 @@ def case_row(r) -> dict:
     """One summary row: the case's numbers and its verdict by the report's rule
     (metrics.summarize: the same verdict, reasons and tolerances as `drake-pinch run`)."""
     sm = metrics.summarize(r)
-    h = metrics.hold_report(r, sm)
+    h = hold_report(r, sm)
     f = sm["final"]
     lim = r.scenario.digital.torque_limit
     beta = f["beta_deg"]

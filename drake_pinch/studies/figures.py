@@ -18,8 +18,7 @@ from matplotlib.figure import Figure
 
 from ..fields import get_field
 from ..scenario import Scenario
-from ..sweep import SpecError, read_table
-from . import FIELDS
+from ..sweep import STUDY_FIELDS, SpecError, read_table
 
 PAPER_START = (8.0, 95.0)  # h1 - h2 [mm], phi2(0) - phi1(0) [deg] of Section 6
 
@@ -533,13 +532,13 @@ STUDIES = {"roa": roa, "robustness": robustness, "gains": gains, "sensing": sens
 
 def draw_study(name: str, out: str | Path, base: Scenario | None = None) -> list[Path]:
     """Draws study `name`'s maps and summary.md into `out` from `out`/results.csv. A field of
-    FIELDS[name] that is no column of the table (the SPEC does not vary it) is read from
+    STUDY_FIELDS[name] that is no column of the table (the SPEC does not vary it) is read from
     `base`, the SPEC's scenario; without `base`, such a field is a SpecError."""
     out = Path(out)
     rows = read_table(out / "results.csv")
     if not rows:
         return []
-    for path in FIELDS[name]:
+    for path in STUDY_FIELDS[name]:
         if path in rows[0]:
             continue
         if base is None:

@@ -36,8 +36,9 @@ from ..scenario import set_field as _set_field
 from ..text import printable
 from .task import Task
 
-__all__ = ["MAX_SWEEP_RUNS", "Point", "Spec", "SpecError", "get_field", "load_spec",
-           "parse_path", "random_convex_polygon", "set_field", "study_names", "study_spec"]
+__all__ = ["MAX_SWEEP_RUNS", "STUDY_FIELDS", "Point", "Spec", "SpecError", "get_field",
+           "load_spec", "parse_path", "random_convex_polygon", "set_field", "study_names",
+           "study_spec"]
 
 
 class SpecError(ValueError):
@@ -403,9 +404,7 @@ def _check_study_fields(study: str, base: Scenario, keys: dict, where: str) -> N
     (its own column) or not varied at all (taken from the base): refuses an axis that varies
     it under another path (a whole list, another index spelling), which the figures would
     otherwise read as the base's value."""
-    from ..studies import FIELDS
-
-    for path in FIELDS[study]:
+    for path in STUDY_FIELDS[study]:
         key = field_key(base, path)
         for other, label in keys.items():
             overlaps = key[:len(other)] == other or other[:len(key)] == key
@@ -463,6 +462,20 @@ def _short(v) -> str:
 
 # ----------------------------------------------------------------------------------------------
 # Studies shipped with the package
+
+#: The scenario fields each study's figures read per run. A field the SPEC does not vary is the
+#: same in every run: the figures take it from the SPEC's base scenario (``base`` + ``set``).
+STUDY_FIELDS = {
+    "roa": ("object.shape", "initial.contact_heights[0]", "initial.contact_heights[1]",
+            "initial.relative_orientation_deg"),
+    "roa_rolling": ("object.shape", "object.vertices", "initial.contact_heights[0]",
+                    "initial.contact_heights[1]", "initial.relative_orientation_deg"),
+    "robustness": ("object.mass", "tips.friction", "tips.hydroelastic_modulus"),
+    "gains": ("controller.k_v", "controller.f_d"),
+    "sensing": ("digital.sample_period", "digital.encoder_resolution_deg"),
+    "section7": ("object.shape", "initial.contact_heights[0]", "initial.contact_heights[1]",
+                 "initial.relative_orientation_deg"),
+}
 
 
 def study_names() -> list[str]:
