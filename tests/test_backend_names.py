@@ -31,6 +31,7 @@ from drake_pinch.figures import section7 as figures_section7
 from drake_pinch.hardware import standin
 from drake_pinch.reproduce import section6 as reproduce_section6
 from drake_pinch.reproduce import section7 as reproduce_section7
+from drake_pinch.studies import figures as studies_figures
 
 
 def _pieces(module):
@@ -55,7 +56,7 @@ def _pieces(module):
 
 MODULES = [sim, cli, cli_options, drive, view, visualize, result, metrics, settle, hold,
            reproduce_section6, reproduce_section7, figures_section6, figures_section7, quicklook,
-           standin, scenario, fields, typed_yaml, validation]
+           studies_figures, standin, scenario, fields, typed_yaml, validation]
 
 
 @pytest.mark.parametrize("module", MODULES, ids=lambda m: m.__name__)

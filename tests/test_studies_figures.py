@@ -12,7 +12,7 @@ import pytest
 from conftest import cli_err, one_line_exit_2
 
 from drake_pinch.cli import main
-from drake_pinch.studies.figures import NEAR_FORCE_N, NEAR_SPEED, ROLLING_CLASSES
+from drake_pinch.studies.figures import NEAR_FORCE_N, NEAR_SPEED, START_CLASSES
 from drake_pinch.sweep import read_table
 
 SPEC = """
@@ -56,7 +56,7 @@ def test_roa_rolling_maps_the_starts_by_class_with_the_object_from_the_base(tmp_
     counts = dict(zip([c.strip() for c in head.strip("|").split("|")],
                       [c.strip() for c in row.strip("|").split("|")], strict=True))
     assert counts["runs"] == "4" and counts["no start"] == "2"
-    assert sum(int(counts[c]) for c in ROLLING_CLASSES) == 4
+    assert sum(int(counts[c]) for c in START_CLASSES) == 4
     # the two that hold: near rest (4 s is short of the report's rest tolerances on this model)
     assert int(counts["holding, near rest"]) + int(counts["static grasp"]) == 2
     # the slip counts: the runs whose peak force angle lies outside atan(μ)
@@ -96,3 +96,44 @@ def test_every_study_names_the_fields_its_figures_read():
     for fields in STUDY_FIELDS.values():
         for path in fields:
             field_key(s, path)
+
+
+SECTION7 = """
+name: small_section7
+study: section7
+base: proto-cube
+set:
+  controller.gamma.gamma_deg: 45.0
+  simulation.duration: 2.0
+  initial.relative_orientation_deg: 55.0
+  initial.phi1_deg: -27.5
+axes:
+  - zip:
+      - {path: "initial.contact_heights[0]", values: [0.0, 0.005]}
+      - {path: "initial.contact_heights[1]", values: [0.0, -0.005]}
+"""
+
+
+def test_section7_maps_and_summary_of_the_3d_hand(tmp_path):
+    """Two starts of the 3-D hand (gravity, the 1 kHz loop) 10° above γ_s = 45°, with equal
+    and 10 mm apart contact heights: after 2 s φ2 − φ1 is within the study's 2° of γ_s ("roughly
+    achieved", Section 7) and eq. (27) within the report's 0.3°; summary.md's tables hold the
+    runs' own final values, one row per height difference."""
+    from drake_pinch.studies.figures import ROUGHLY_DEG
+
+    spec = tmp_path / "spec.yaml"
+    spec.write_text(SECTION7)
+    out = tmp_path / "out"
+    assert main(["sweep", str(spec), "--jobs", "1", "--out", str(out)]) == 0
+    rows = sorted(read_table(out / "results.csv"), key=lambda r: r["index"])
+    errors = [r["rel_orientation_deg"] - r["gamma_s_deg"] for r in rows]
+    assert all(r["status"] == "ok" for r in rows)
+    assert max(abs(e) for e in errors) <= ROUGHLY_DEG
+    assert max(abs(r["eq27_error_deg"]) for r in rows) <= 0.3
+    md = (out / "summary.md").read_text()
+    assert "## cube (2 runs of 2 s ended ok, 0 did not; γ_s = 45°)" in md
+    table = md.split("Final φ2 − φ1 − γ_s [deg]")[1].split("Eq. (27)")[0]
+    for dh, e in zip(("0", "10"), errors, strict=True):
+        assert f"| {dh} | {e:.3g} |" in table
+    for name in ("section7_cube_orientation_error.png", "section7_cube_eq27_residual.png"):
+        assert (out / name).stat().st_size > 10_000

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import yaml
 
-from drake_pinch.studies.figures import ROLLING_CLASSES, rolling_class
+from drake_pinch.studies.figures import START_CLASSES, start_class
 from drake_pinch.sweep import read_table
 
 FIELDS = ("initial.contact_heights[0]", "initial.contact_heights[1]",
@@ -47,7 +47,7 @@ def boundary_points(rows: list[dict], num: int) -> list[dict]:
                 q = cells.get((h1s[i + di], h2s[j + dj]))
                 if q is None:
                     continue
-                ca, cb = rolling_class(r), rolling_class(q)
+                ca, cb = start_class(r), start_class(q)
                 if ca == cb or 0 in (ca, cb):
                     continue
                 (pairs_lost if 1 in (ca, cb) else pairs_rest).append((r, q))
@@ -87,7 +87,7 @@ def compare(rolling: list[dict], hydro: list[dict]) -> None:
         r = roll.get(ident(h))
         if r is None:
             continue
-        cr, ch = rolling_class(r), rolling_class(h)
+        cr, ch = start_class(r), start_class(h)
         if 0 in (cr, ch):
             agree["no start on one"] += 1
         elif (cr == 1) and (ch == 1):
@@ -97,19 +97,19 @@ def compare(rolling: list[dict], hydro: list[dict]) -> None:
         elif cr != 1:
             agree["rolling holds, hydroelastic loses"] += 1
             print(f"  disagree: {ident(h)[0]} φ={ident(h)[2]:.0f}° h1={ident(h)[3] * 1e3:.1f} "
-                  f"h2={ident(h)[4] * 1e3:.1f} mm: rolling {ROLLING_CLASSES[cr]}, hydroelastic "
-                  f"{ROLLING_CLASSES[ch]} ({h['message'][:70]})")
+                  f"h2={ident(h)[4] * 1e3:.1f} mm: rolling {START_CLASSES[cr]}, hydroelastic "
+                  f"{START_CLASSES[ch]} ({h['message'][:70]})")
         else:
             agree["rolling loses, hydroelastic holds"] += 1
             print(f"  disagree: {ident(h)[0]} φ={ident(h)[2]:.0f}° h1={ident(h)[3] * 1e3:.1f} "
-                  f"h2={ident(h)[4] * 1e3:.1f} mm: rolling {ROLLING_CLASSES[cr]} "
-                  f"({r['message'][:70]}), hydroelastic {ROLLING_CLASSES[ch]}")
+                  f"h2={ident(h)[4] * 1e3:.1f} mm: rolling {START_CLASSES[cr]} "
+                  f"({r['message'][:70]}), hydroelastic {START_CLASSES[ch]}")
     print("spot-check:", ", ".join(f"{k} {v}" for k, v in agree.items()))
     pairs = {}
     for h in hydro:
         r = roll.get(ident(h))
         if r is not None:
-            key = (ROLLING_CLASSES[rolling_class(r)], ROLLING_CLASSES[rolling_class(h)])
+            key = (START_CLASSES[start_class(r)], START_CLASSES[start_class(h)])
             pairs[key] = pairs.get(key, 0) + 1
     print("| rolling | hydroelastic | starts |\n|---|---|---|")
     for (cr, ch), n in sorted(pairs.items(), key=lambda kv: -kv[1]):

@@ -42,6 +42,16 @@ def _table(head: list[str], rows: list[list]) -> list[str]:
 
 
 # ---------------------------------------------------------------------------------------------
+def _plants(rows: list[dict]) -> str:
+    """The backend the runs ran on (several, comma-separated, where a SPEC varies it)."""
+    return ", ".join(dict.fromkeys(str(r["simulation.backend"]) for r in rows))
+
+
+def _schemes(rows: list[dict]) -> str:
+    return ", ".join(dict.fromkeys(str(r["simulation.simulator.integration_scheme"])
+                                   for r in rows))
+
+
 def _run_lengths(rows: list[dict]) -> str:
     """The simulated length of the runs, per object where the objects differ ("parallel
     3 s, halfdisk 8 s")."""
@@ -58,7 +68,7 @@ def roa(out: Path, rows: list[dict]) -> list[Path]:
     paths, md = [], ["# Region of attraction", "",
                      "Starts: contact height difference h1 − h2 (h1 = −h2) × initial relative "
                      "orientation φ2(0) − φ1(0) (φ1(0) = −(φ2(0) − φ1(0))/2), γ_s = 0, "
-                     "hydroelastic backend, "
+                     f"{_plants(rows)} backend, "
                      f"{_run_lengths(rows)} per run. Colour: "
                      "time to a static grasp (joints and object at rest, f_c = f_d). "
                      "The star is the paper's start (8 mm, 95°).", ""]
@@ -187,7 +197,7 @@ def robustness(out: Path, rows: list[dict]) -> list[Path]:
     E = np.array([r["tips.hydroelastic_modulus"] for r in ok])
     if len(ok):
         sc = ax.scatter(pred, got, c=E, cmap="viridis", s=46, edgecolors="k", linewidths=0.5)
-        fig.colorbar(sc, ax=ax, label="tip hydroelastic modulus [Pa]")
+        fig.colorbar(sc, ax=ax, label="tip modulus E [Pa]")
         lo, hi = min(pred.min(), got.min()), max(pred.max(), got.max())
         pad = 0.05 * (hi - lo + 1e-9)
         ax.plot([lo - pad, hi + pad], [lo - pad, hi + pad], "k--", lw=1, label="eq. (27)")
@@ -212,7 +222,7 @@ def robustness(out: Path, rows: list[dict]) -> list[Path]:
         statuses[r["status"]] = statuses.get(r["status"], 0) + 1
     md = ["# Robustness: what the controller does not know", "",
           f"{len(rows)} runs: random convex polygons × (mass, friction, tip modulus) from a "
-          "Latin hypercube; γ_s = 0, the paper's start, hydroelastic backend.", "",
+          f"Latin hypercube; γ_s = 0, the paper's start, {_plants(rows)} backend.", "",
           f"- Success (a static grasp at f_d): **{len(ok)} of {len(rows)} "
           f"({100 * len(ok) / max(len(rows), 1):.0f} %)**; statuses: "
           + ", ".join(f"{k} {v}" for k, v in sorted(statuses.items())) + ".",
@@ -292,7 +302,7 @@ def gains(out: Path, rows: list[dict]) -> list[Path]:
         paths.append(_save(fig, out / name))
     head = ["f_d [N] \\ k_v [N m s/rad]", *[f"{k:.3g}" for k in kv]]
     md = ["# Gains: k_v × f_d", "",
-          f"{len(rows)} hydroelastic runs from the paper's start, γ_s = 0. Time to a static "
+          f"{len(rows)} {_plants(rows)} runs from the paper's start, γ_s = 0. Time to a static "
           "grasp [s] (— : none within the run):", "",
           *_table(head, [[f"{f:g}", *[_fmt(T[i, j]) for j in range(len(kv))]]
                          for i, f in enumerate(fd)]), "",
@@ -324,7 +334,7 @@ def sensing(out: Path, rows: list[dict]) -> list[Path]:
                                  (Q, "sensing_chatter.png",
                                   "largest joint speed at the end [rad/s]", "magma")):
         rows_at = list(range(len(res)))
-        star = (1.0, res.index(0.0167), "the prototype's loop (Table IV)") \
+        star = (1.0, res.index(0.0167), "the hand's loop (Table IV)") \
             if 0.0167 in res and 0.001 in per else None
         fig = _map(ms, rows_at, M, "control period [ms] (zero-order hold)",
                    "encoder resolution [deg] (0: exact)", label, cmap, log_x=True,
@@ -332,7 +342,7 @@ def sensing(out: Path, rows: list[dict]) -> list[Path]:
         paths.append(_save(fig, out / name))
     head = ["resolution [deg] \\ period [ms]", *[f"{m:g}" for m in ms]]
     md = ["# Sensing: control period × encoder resolution", "",
-          f"{len(rows)} hydroelastic runs of the parallel object (1 ms plant step, velocities "
+          f"{len(rows)} {_plants(rows)} runs of the parallel object (1 ms plant step, velocities "
           "differenced from the sampled angles and filtered). Final |φ2 − φ1 − γ_s| [deg]:",
           "", *_table(head, [[f"{v:g}", *[_fmt(E[i, j]) for j in range(len(per))]]
                              for i, v in enumerate(res)]), "",
@@ -348,11 +358,11 @@ ROUGHLY_DEG = 2.0  # |φ2 − φ1 − γ_s| within which "roughly achieved" is c
 
 
 def section7(out: Path, rows: list[dict]) -> list[Path]:
-    """The prototype hand over the start (contact-height difference h1 − h2 × initial offset
+    """The 3-D hand over the start (contact-height difference h1 − h2 × initial offset
     φ2(0) − φ1(0) − γ_s), per object: maps of the final orientation error φ2 − φ1 − γ_s and of
     eq. (27)'s residual (the signed larger of φ2 − φ1 − γ_s − β_i), and their distributions."""
     shapes = sorted({r["object.shape"] for r in rows})
-    paths, md = [], ["# Section 7: the prototype hand over the start", ""]
+    paths, md = [], ["# Section 7: the 3-D hand over the start", ""]
 
     def start(r):
         return (round(1e3 * (r["initial.contact_heights[0]"] - r["initial.contact_heights[1]"]),
@@ -417,6 +427,8 @@ def section7(out: Path, rows: list[dict]) -> list[Path]:
                        [[f"{h:g}", *[_fmt(R[i, j]) for j in range(len(ds))]]
                         for i, h in enumerate(hs)]), ""]
     md += ["Maps: " + ", ".join(f"`{p.name}`" for p in paths), ""]
+    (out / "summary.md").write_text("\n".join(md))
+    return [*paths, out / "summary.md"]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -424,17 +436,17 @@ def section7(out: Path, rows: list[dict]) -> list[Path]:
 #: holding, near rest (NEAR_FORCE_N, NEAR_SPEED); a static grasp (the report's tolerances).
 #: Last, holding a full turn away: the tips rolled through φ2 − φ1 = 180° (the top of eq. (32)'s
 #: z = 1 − cos φ) to the next equilibrium of the model, 360° (|eq. (27) error| > WOUND_DEG).
-ROLLING_CLASSES = ("no start", "lost or diverged", "holding, still moving",
-                   "holding, near rest", "static grasp", "holding a turn away")
-ROLLING_COLOURS = ["0.82", "tab:red", "tab:orange", "khaki", "tab:green", "tab:purple"]
+START_CLASSES = ("no start", "lost or diverged", "holding, still moving",
+                 "holding, near rest", "static grasp", "holding a turn away")
+START_COLOURS = ["0.82", "tab:red", "tab:orange", "khaki", "tab:green", "tab:purple"]
 WOUND_DEG = 90.0
 NEAR_FORCE_N = 0.05  # |f_c - f_d| at the cap
 NEAR_SPEED = 0.05  # rad/s: the joints' largest speed at the cap
 FRICTION = (0.3, 0.5, 1.0)  # the tip friction coefficients the slip counts are given for
 
 
-def rolling_class(r) -> int:
-    """The index in ROLLING_CLASSES of one roa_rolling row."""
+def start_class(r) -> int:
+    """The index in START_CLASSES of one roa_rolling row."""
     if r["status"] == "error":
         return 0
     if r["status"] != "ok":
@@ -456,7 +468,7 @@ def _object_key(r) -> tuple[str, str]:
     return r["object.shape"], str(r.get("object.vertices", ""))
 
 
-def roa_rolling(out: Path, rows: list[dict]) -> list[Path]:
+def roa_model(out: Path, rows: list[dict]) -> list[Path]:
     """Per object, maps of the class over the two contact heights (h1, h2) at each initial
     relative orientation; summary.md with the counts per object and class, and how many of
     the holding runs would slip at each tip friction of FRICTION (their largest force angle
@@ -464,7 +476,7 @@ def roa_rolling(out: Path, rows: list[dict]) -> list[Path]:
     rows = sorted(rows, key=lambda r: r["index"])  # the objects in the SPEC's order
     keys = list(dict.fromkeys(_object_key(r) for r in rows))
     paths, summary = [], []
-    cmap = ListedColormap(ROLLING_COLOURS)
+    cmap = ListedColormap(START_COLOURS)
     polygons = [k for k in keys if k[0] == "polygon"]
     for key in keys:
         sub = [r for r in rows if _object_key(r) == key]
@@ -476,18 +488,18 @@ def roa_rolling(out: Path, rows: list[dict]) -> list[Path]:
         cols = 4
         fig = Figure(figsize=(12, 3.0 * math.ceil(len(rel) / cols) + 0.8), layout="constrained")
         axes = fig.subplots(math.ceil(len(rel) / cols), cols, squeeze=False)
-        counts = np.zeros(len(ROLLING_CLASSES), int)
+        counts = np.zeros(len(START_CLASSES), int)
         for k, phi in enumerate(rel):
             C = np.full((len(h2), len(h1)), np.nan)
             for r in sub:
                 if r["initial.relative_orientation_deg"] == phi:
-                    c = rolling_class(r)
+                    c = start_class(r)
                     C[h2.index(r["initial.contact_heights[1]"]),
                       h1.index(r["initial.contact_heights[0]"])] = c
                     counts[c] += 1
             ax = axes[k // cols][k % cols]
             ax.pcolormesh(np.array(h1) * 1e3, np.array(h2) * 1e3, C, cmap=cmap, vmin=-0.5,
-                          vmax=len(ROLLING_CLASSES) - 0.5, shading="nearest")
+                          vmax=len(START_CLASSES) - 0.5, shading="nearest")
             ax.set_title(f"φ2(0) − φ1(0) = {phi:.0f}°", fontsize=9)
             ax.set_aspect("equal")
             if k % cols == 0:
@@ -496,11 +508,11 @@ def roa_rolling(out: Path, rows: list[dict]) -> list[Path]:
                 ax.set_xlabel("h1 [mm]")
         for k in range(len(rel), len(axes) * cols):
             axes[k // cols][k % cols].set_axis_off()
-        for name, colour in zip(ROLLING_CLASSES, ROLLING_COLOURS, strict=True):
+        for name, colour in zip(START_CLASSES, START_COLOURS, strict=True):
             axes[0][0].plot([], [], "s", color=colour, label=name)
         fig.legend(*axes[0][0].get_legend_handles_labels(), loc="outside lower center",
-                   ncol=len(ROLLING_CLASSES), fontsize=8)
-        fig.suptitle(f"{label}: rolling model, γ_s = 0, {_run_lengths(sub)} per run, "
+                   ncol=len(START_CLASSES), fontsize=8)
+        fig.suptitle(f"{label}: {_plants(sub)} model, γ_s = 0, {_run_lengths(sub)} per run, "
                      f"{len(sub)} starts (h1, h2: contact heights above the COM)", fontsize=10)
         paths.append(_save(fig, out / f"roa_rolling_{label}.png"))
         holding = [r for r in sub if r["status"] == "ok"]
@@ -508,18 +520,20 @@ def roa_rolling(out: Path, rows: list[dict]) -> list[Path]:
                      and r["max_force_angle_after_10ms_deg"] > math.degrees(math.atan(mu)))
                  for mu in FRICTION]
         summary.append([label, len(sub), *counts.tolist(), *slips])
-    md = ["# Region of attraction on the rolling model", "",
+    md = [f"# Region of attraction on the {_plants(rows)} model", "",
           "Starts: the two contact heights h1, h2 above the object's COM (their difference "
           "and offset), the initial relative orientation φ2(0) − φ1(0), the object; γ_s = 0, "
-          f"the rolling backend (integration_scheme lsoda), {_run_lengths(rows)} per run. "
+          f"the {_plants(rows)} backend (integration_scheme {_schemes(rows)}), "
+          f"{_run_lengths(rows)} per run. "
           f"Near rest: holding at the end with |f_c − f_d| ≤ {NEAR_FORCE_N} N and every joint "
           f"slower than {NEAR_SPEED} rad/s; static: within the report's tolerances (1e-4 N, "
           "1e-3 rad/s) to the end; a turn away: holding with φ2 − φ1 more than "
           f"{WOUND_DEG:g}° from eq. (27) (the tips rolled through 180° to the model's next "
-          "equilibrium, 360°). The rolling model does not slip; the last columns count "
-          "the holding runs whose largest force angle after 10 ms lies outside the friction "
-          "cone atan(μ) (they would slip on tips of that friction).", "",
-          *_table(["object", "runs", *ROLLING_CLASSES,
+          "equilibrium, 360°). The last columns count the holding runs whose largest "
+          "force angle after 10 ms lies outside the friction cone atan(μ): on tips that "
+          "cannot slide (the paper's model), the runs that would slip on tips of that "
+          "friction.", "",
+          *_table(["object", "runs", *START_CLASSES,
                    *[f"would slip at μ = {mu:g}" for mu in FRICTION]], summary), "",
           "Maps: " + ", ".join(f"`{p.name}`" for p in paths), ""]
     (out / "summary.md").write_text("\n".join(md))
@@ -527,7 +541,7 @@ def roa_rolling(out: Path, rows: list[dict]) -> list[Path]:
 
 
 STUDIES = {"roa": roa, "robustness": robustness, "gains": gains, "sensing": sensing,
-           "section7": section7, "roa_rolling": roa_rolling}
+           "section7": section7, "roa_rolling": roa_model}
 
 
 def draw_study(name: str, out: str | Path, base: Scenario | None = None) -> list[Path]:

@@ -466,15 +466,17 @@ def _short(v) -> str:
 #: The scenario fields each study's figures read per run. A field the SPEC does not vary is the
 #: same in every run: the figures take it from the SPEC's base scenario (``base`` + ``set``).
 STUDY_FIELDS = {
-    "roa": ("object.shape", "initial.contact_heights[0]", "initial.contact_heights[1]",
-            "initial.relative_orientation_deg"),
-    "roa_rolling": ("object.shape", "object.vertices", "initial.contact_heights[0]",
+    "roa": ("simulation.backend", "object.shape", "initial.contact_heights[0]",
+            "initial.contact_heights[1]", "initial.relative_orientation_deg"),
+    "roa_rolling": ("simulation.backend", "simulation.simulator.integration_scheme",
+                    "object.shape", "object.vertices", "initial.contact_heights[0]",
                     "initial.contact_heights[1]", "initial.relative_orientation_deg"),
-    "robustness": ("object.mass", "tips.friction", "tips.hydroelastic_modulus"),
-    "gains": ("controller.k_v", "controller.f_d"),
-    "sensing": ("digital.sample_period", "digital.encoder_resolution_deg"),
-    "section7": ("object.shape", "initial.contact_heights[0]", "initial.contact_heights[1]",
-                 "initial.relative_orientation_deg"),
+    "robustness": ("simulation.backend", "object.mass", "tips.friction",
+                   "tips.hydroelastic_modulus"),
+    "gains": ("simulation.backend", "controller.k_v", "controller.f_d"),
+    "sensing": ("simulation.backend", "digital.sample_period", "digital.encoder_resolution_deg"),
+    "section7": ("simulation.backend", "object.shape", "initial.contact_heights[0]",
+                 "initial.contact_heights[1]", "initial.relative_orientation_deg"),
 }
 
 
