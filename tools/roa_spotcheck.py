@@ -125,7 +125,16 @@ def main():
     p.add_argument("--run", action="store_true")
     p.add_argument("--jobs", type=int, default=2)
     a = p.parse_args()
-    rows = read_table(a.rolling / "results.csv")
+    table = a.rolling / "results.csv"
+    if not table.is_file():
+        sys.exit(f"roa_spotcheck: {table} does not exist (give the --out folder of a "
+                 "`drake-pinch sweep --study roa_rolling` run)")
+    rows = read_table(table)
+    missing = [f for f in FIELDS if rows and f not in rows[0]]
+    if missing:
+        sys.exit(f"roa_spotcheck: {table} has no column {', '.join(map(repr, missing))}: the "
+                 "starts are read per row, so the SPEC must vary each of "
+                 f"{', '.join(FIELDS)} as an axis (the shipped roa_rolling study does)")
     points = boundary_points(rows, a.num)
     a.out.mkdir(parents=True, exist_ok=True)
     spec = a.out / "roa_spotcheck.yaml"
