@@ -33,7 +33,8 @@ def _style(backend: str) -> str:
     return backend_class(backend).section6["style"]
 
 
-def _save(fig: Figure, out: Path, stem: str) -> None:
+def save(fig: Figure, out: Path, stem: str) -> None:
+    """Writes `fig` as OUT/STEM.png (110 dpi) and OUT/STEM.pdf."""
     fig.savefig(out / f"{stem}.png", dpi=110)
     fig.savefig(out / f"{stem}.pdf")
 
@@ -223,7 +224,7 @@ def write_all(out: Path, results: Mapping[Key, Result]) -> list[str]:
     """Writes every figure of figures(results) into out/ as PNG and PDF; returns the stems."""
     stems = []
     for stem, fig in figures(results):
-        _save(fig, Path(out), stem)
+        save(fig, Path(out), stem)
         stems.append(stem)
     return stems
 

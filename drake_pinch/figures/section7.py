@@ -13,15 +13,16 @@ import numpy as np
 
 from .. import metrics
 from ..hold import rest_series
+from . import section6
 from .section6 import draw_configuration
 
 
 def save(fig, out, stem: str) -> None:
-    """Writes `fig` as OUT/STEM.png (110 dpi) and OUT/STEM.pdf."""
+    """Writes `fig` as OUT/STEM.png and OUT/STEM.pdf (section6.save), laid out tight where it
+    has no layout engine of its own."""
     if fig.get_layout_engine() is None:
         fig.tight_layout()
-    fig.savefig(out / f"{stem}.png", dpi=110)
-    fig.savefig(out / f"{stem}.pdf")
+    section6.save(fig, out, stem)
 
 
 def _rel_deg(r) -> np.ndarray:

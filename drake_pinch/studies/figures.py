@@ -463,9 +463,8 @@ def start_class(r) -> int:
 
 
 def _object_key(r) -> tuple[str, str]:
-    """One object of a roa_rolling table: its shape and its vertices (a SPEC without a vertices
-    axis has no such column: the base scenario's vertices, the same for every row)."""
-    return r["object.shape"], str(r.get("object.vertices", ""))
+    """One object of a roa_rolling table: its shape and its vertices."""
+    return r["object.shape"], str(r["object.vertices"])
 
 
 def roa_model(out: Path, rows: list[dict]) -> list[Path]:

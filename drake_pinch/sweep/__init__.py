@@ -73,7 +73,7 @@ from .task import Task, input_hash, scenario_yaml
 __all__ = [
     "CLUSTER_HINT", "CONNECT_TIMEOUT_S", "GRID_KINDS", "JOINT_KINDS", "LOCK_FILE",
     "MACHINE_ERRNOS", "MAX_SWEEP_RUNS", "METRICS", "NO_WORKERS_TIMEOUT_S", "RANDOM_KINDS",
-    "RUNS_PER_POOL", "SPEC_KEYS", "STATUS_ERROR", "STUDY_FIELDS", "STATUS_MACHINE", "TIMING",
+    "RUNS_PER_POOL", "SPEC_KEYS", "STATUS_ERROR", "STATUS_MACHINE", "STUDY_FIELDS", "TIMING",
     "WATCHDOG_PERIOD_S", "EngineError", "OutInUse", "OutLock", "Point", "RunLost", "Spec",
     "SpecError", "SweepOutcome", "Table", "Task", "close_dask", "dask_client", "execute",
     "get_field", "input_hash", "load_spec", "machine_failure", "parse_path",
